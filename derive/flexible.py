@@ -63,6 +63,7 @@ dynamics about the deflected shape are those about the straight one).
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import math
 import re
@@ -81,8 +82,11 @@ RIGID = ("x", "y", "z", "roll", "pitch", "yaw")
 MAX_BEAM_MODES = 6
 
 
-def _beam_roots(n: int, dps: int = 30) -> list[tuple[mpmath.mpf, mpmath.mpf]]:
-    """(β_n, σ_n) of the free-free beam, cos β cosh β = 1, to ``dps`` digits."""
+@functools.cache
+def beam_roots(n: int = MAX_BEAM_MODES, dps: int = 30) -> tuple[tuple[mpmath.mpf, mpmath.mpf], ...]:
+    """(β_n, σ_n), n = 1..``n``, of the free-free Euler-Bernoulli beam, cos β cosh β = 1, to ``dps``
+    digits. Computed on first use and cached: importing this module (every model load does) costs
+    nothing, only a model with a beam body pays the root finding (milliseconds)."""
     out = []
     with mpmath.workdps(dps + 10):
         for k in range(1, n + 1):
@@ -90,16 +94,12 @@ def _beam_roots(n: int, dps: int = 30) -> list[tuple[mpmath.mpf, mpmath.mpf]]:
             b = mpmath.findroot(lambda x: mpmath.cos(x) * mpmath.cosh(x) - 1, guess)
             s = (mpmath.cosh(b) - mpmath.cos(b)) / (mpmath.sinh(b) - mpmath.sin(b))
             out.append((+b, +s))
-    return out
-
-
-#: (β_n, σ_n), n = 1..MAX_BEAM_MODES, free-free Euler-Bernoulli beam (30 digits).
-BEAM_ROOTS = _beam_roots(MAX_BEAM_MODES)
+    return tuple(out)
 
 
 def beam_beta(n: int) -> float:
     """β_n L of the free-free beam (n = 1, 2, ...): 4.730040745, 7.853204624, ..."""
-    return float(BEAM_ROOTS[n - 1][0])
+    return float(beam_roots()[n - 1][0])
 
 
 def _f(v, digits: int = 17) -> sp.Float:
@@ -108,7 +108,7 @@ def _f(v, digits: int = 17) -> sp.Float:
 
 def beam_shape(n: int, xi: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """(φ_n(ξ), dφ_n/dξ) of the free-free beam as sympy expressions (cancellation-free form)."""
-    b, s = BEAM_ROOTS[n - 1]
+    b, s = beam_roots()[n - 1]
     B, S, P, Q = _f(b), _f(s), _f((1 + s) / 2), _f((1 - s) / 2)
     a = B * xi
     # cosh a − σ sinh a = ((1 + σ) e^{−a} + (1 − σ) e^{a}) / 2: four functions shared by φ and φ'
@@ -118,18 +118,17 @@ def beam_shape(n: int, xi: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     return phi, dphi
 
 
-def _check_beam_integrals() -> None:
-    """∫₀¹ φ_n² = 1, ∫ φ_n = ∫ ξ φ_n = 0 (orthogonality to the rigid body), at 30 digits."""
-    with mpmath.workdps(30):
-        for n, (b, s) in enumerate(BEAM_ROOTS, 1):
+def beam_integrals(dps: int = 30) -> list[tuple[mpmath.mpf, mpmath.mpf, mpmath.mpf]]:
+    """(∫₀¹ φ_n², ∫₀¹ φ_n, ∫₀¹ (ξ − ½) φ_n) for n = 1..MAX_BEAM_MODES at ``dps`` digits: the
+    normalisation (1) and the orthogonality to the rigid body (0, 0) of the shapes above.
+    tests/derive/test_flexible.py checks them (this once ran at every import, ~0.5 s)."""
+    out = []
+    with mpmath.workdps(dps):
+        for b, s in beam_roots():
             phi = lambda x: mpmath.cosh(b * x) + mpmath.cos(b * x) - s * (mpmath.sinh(b * x) + mpmath.sin(b * x))
-            i2 = mpmath.quad(lambda x: phi(x) ** 2, [0, 0.5, 1])
-            i0 = mpmath.quad(phi, [0, 0.5, 1])
-            i1 = mpmath.quad(lambda x: (x - 0.5) * phi(x), [0, 0.5, 1])
-            assert abs(i2 - 1) < 1e-20 and abs(i0) < 1e-20 and abs(i1) < 1e-20, (n, i2, i0, i1)
-
-
-_check_beam_integrals()
+            out.append((mpmath.quad(lambda x: phi(x) ** 2, [0, 0.5, 1]), mpmath.quad(phi, [0, 0.5, 1]),
+                        mpmath.quad(lambda x: (x - 0.5) * phi(x), [0, 0.5, 1])))
+    return out
 
 
 @dataclass(frozen=True)
@@ -223,8 +222,8 @@ def parse_flexible(spec: Any, mass: sp.Expr, rigid_dofs: tuple[str, ...], expr: 
                 name=f"bend_{axis}{k}", mass=mass, stiffness=kn,
                 damping=2 * zetas[k - 1] * _sqrt_product(kn, mass),
                 shape=_beam_point_shape(k, axis, L),
-                info={"axis": axis, "n": k, "beta": float(BEAM_ROOTS[k - 1][0]),
-                      "sigma": float(BEAM_ROOTS[k - 1][1]), "one_minus_sigma": float(1 - BEAM_ROOTS[k - 1][1])},
+                info={"axis": axis, "n": k, "beta": float(beam_roots()[k - 1][0]),
+                      "sigma": float(beam_roots()[k - 1][1]), "one_minus_sigma": float(1 - beam_roots()[k - 1][1])},
             ))
     if not modes:
         raise ModelError(f"{where}: no elastic modes (modes and lateral_modes are 0)")
@@ -238,12 +237,12 @@ def _sqrt_product(k: sp.Expr, m: sp.Expr) -> sp.Expr:
 def _stiffness_law(spec, prefix, has_ei, mass, L, expr, where):
     if has_ei:
         EI = expr(spec[f"{prefix}EI"], f"{where}.{prefix}EI")
-        return lambda k: EI * (_f(BEAM_ROOTS[k - 1][0]) / L) ** 4 * L
+        return lambda k: EI * (_f(beam_roots()[k - 1][0]) / L) ** 4 * L
     f1 = expr(spec[f"{prefix}f1_hz"], f"{where}.{prefix}f1_hz")
-    b1 = BEAM_ROOTS[0][0]
+    b1 = beam_roots()[0][0]
 
     def law(k):
-        ratio = _f((BEAM_ROOTS[k - 1][0] / b1) ** 4) if k > 1 else sp.Integer(1)
+        ratio = _f((beam_roots()[k - 1][0] / b1) ** 4) if k > 1 else sp.Integer(1)
         return mass * (2 * sp.pi * f1) ** 2 * ratio
 
     return law

@@ -108,6 +108,20 @@ k = [0, 1, 1]
 '''
 
 
+def test_derive_beam_roots_are_normalised_and_orthogonal_to_the_rigid_body_at_30_digits():
+    """derive/flexible.py's roots (β_n, σ_n), n = 1..6: ∫₀¹ φ_n² = 1 and ∫ φ_n = ∫ (ξ − ½) φ_n = 0 to
+    1e-20 (mpmath quadrature at 30 digits; this check ran at every import of derive.flexible
+    before), and the first three β_n are the textbook ones."""
+    from derive.flexible import MAX_BEAM_MODES, beam_beta, beam_integrals
+
+    ints = beam_integrals()
+    assert len(ints) == MAX_BEAM_MODES
+    for n, (i2, i0, i1) in enumerate(ints, 1):
+        assert abs(i2 - 1) < 1e-20 and abs(i0) < 1e-20 and abs(i1) < 1e-20, (n, i2, i0, i1)
+    for n, b in enumerate(BETA_TEXTBOOK, 1):
+        assert beam_beta(n) == pytest.approx(b, rel=1e-14)
+
+
 def test_shapes_orthogonal_to_the_rigid_body_and_modal_masses_are_the_integrals(tmp_path):
     """The generated code's shapes φ_k(x) (read through a unit probe spring at x = xp, a
     parameter) integrated by 64-point Gauss-Legendre: ∫μφ_k = ∫μxφ_k = ∫μφ_kφ_l = 0 (k≠l)
