@@ -540,26 +540,163 @@ class RideGradient:
     error_estimate: float
 
 
+def spectral_rms_weights(n: int, fs: float, band_hz=None, power_weight=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The DFT rows and weights of a band-limited, frequency-weighted rms of an n-sample record.
+
+    For a real record a_0..a_{n-1} at ``fs`` Hz with DFT A_k = Σ_j a_j e^{-2πi jk/n}, Parseval's
+    theorem gives the variance (mean removed) as Σ_{k=1}^{⌊n/2⌋} c_k |A_k|² with c_k = 2/n²
+    (1/n² at the Nyquist bin of an even n). Keeping only the bins f_k = k fs/n inside
+    ``band_hz`` and multiplying each by a power weighting |W(f_k)|² gives the weighted rms
+    ``sqrt(Σ_k c_k |W(f_k)|² |A_k|²)``, the discrete counterpart of sqrt(∫ |W|² S df) of
+    ISO 2631-1 Eq. (1) / EN 12299 (a periodogram, rectangular window).
+
+    Returns ``(cos, sin, c)``: (n, n_k) matrices with a @ cos = Re A_k, a @ sin = −Im A_k, and
+    the (n_k,) weights c_k |W(f_k)|², so that rms² = ((a@cos)² + (a@sin)²) @ c.
+    """
+    k = np.arange(1, n // 2 + 1)
+    f = k * fs / n
+    keep = np.ones(k.size, dtype=bool)
+    if band_hz is not None:
+        keep = (f >= band_hz[0]) & (f <= band_hz[1])
+    k, f = k[keep], f[keep]
+    c = np.full(k.size, 2.0 / n ** 2)
+    if n % 2 == 0:
+        c[k == n // 2] = 1.0 / n ** 2
+    if power_weight is not None:
+        c = c * np.asarray(power_weight(f), dtype=float)
+    arg = 2 * np.pi * np.outer(np.arange(n), k) / n
+    return np.cos(arg), np.sin(arg), c
+
+
+class RideRMS:
+    """The rms accelerations of outputs over seeded tracks, as a CasADi function of the parameters.
+
+    ``rms[r, k]``: the rms (mean removed) of output k, ``Cout[k] @ q̈``, over the record after
+    ``settle_s`` of the RK4 run on ``tracks[r]``. With ``band_hz`` or ``power_weight`` it is the
+    band-limited, frequency-weighted rms of the record by Parseval's theorem on its DFT
+    (:func:`spectral_rms_weights`): ``power_weight(f_hz) -> |W(f)|²`` (e.g.
+    :func:`railsym.comfort.power_weighting` of ``"Wb"``) makes it the weighted rms of ISO 2631-1 /
+    EN 12299 computed from the time record.
+
+    The whole run (fixed step :func:`block_function` chained by ``mapaccum``) is one CasADi MX
+    expression of the full parameter vector, so :meth:`casadi` composes with any map from design
+    variables to parameters and its derivative is CasADi's AD through every step (the discrete
+    adjoint of the RK4 scheme: the exact derivative of the discretised rms).
+
+    The step is fixed at construction so that the rms is a smooth function of p: chosen by
+    :func:`choose_step` at ``p_ref`` and verified by step doubling on the first track (refined
+    until the estimate is below ``tol``), or forced by ``substeps``. :meth:`step_error` re-checks
+    it at another design. The track inputs are sampled once at ``p_ref``'s input positions:
+    parameters that move the inputs must stay fixed (the caller checks, see :class:`RideObjective`).
+
+    Parameters
+    ----------
+    model : railsym.model.Model
+    p_ref : (n_p,) parameters (SI), speed parameter set to ``speed_ms``
+    tracks : sequence of railsym.simulate.TrackRealisation
+    speed_ms, duration_s, settle_s, fs : m/s, s, s, Hz
+    Cout : (n_out, n_dofs) rows mapping q̈ to the outputs (e.g. :func:`railsym.frf.point_output_matrix`)
+    band_hz : (low, high), optional; power_weight : callable, optional
+    shortest_wavelength_m, tol, substeps : step choice and check (:func:`integrate_track`)
+    error_dofs : DOF ids the step is verified on (default: those the outputs read)
+    """
+
+    def __init__(self, model, p_ref, tracks, speed_ms: float, duration_s: float, Cout, *, settle_s: float = 2.0,
+                 fs: float = 100.0, band_hz=None, power_weight=None, shortest_wavelength_m: float = 1.0,
+                 tol: float = 1e-3, substeps: int | None = None, error_dofs=None):
+        import casadi as ca
+
+        p_ref = np.asarray(p_ref, dtype=float)
+        Cout = np.atleast_2d(np.asarray(Cout, dtype=float))
+        if not tracks:
+            raise InputError("tracks: need at least one track")
+        if Cout.shape[1] != len(model.dofs) or Cout.shape[0] == 0:
+            raise InputError(f"outputs: need rows over the {len(model.dofs)} DOFs of model {model.name!r}")
+        if not (duration_s > 0 and settle_s >= 0 and fs > 0):
+            raise InputError("ride rms: need duration_s > 0, settle_s >= 0 and fs > 0")
+        if error_dofs is None:
+            error_dofs = [d for d, used in zip(model.dofs, np.any(Cout != 0, axis=0)) if used] or None
+        self.model, self.p_ref, self.tracks = model, p_ref, tuple(tracks)
+        self.speed_ms, self.duration_s, self.settle_s, self.fs = float(speed_ms), float(duration_s), float(settle_s), float(fs)
+        self.Cout, self.error_dofs = Cout, error_dofs
+        self.shortest_wavelength_m, self.tol = float(shortest_wavelength_m), float(tol)
+        check = integrate_track(model, p_ref, self.tracks[0], speed_ms, duration_s, fs, settle_s=settle_s,
+                                shortest_wavelength_m=shortest_wavelength_m, tol=tol, substeps=substeps,
+                                error_dofs=error_dofs, backend="vm")
+        #: RK4 steps per output sample, the step (s), and the step-doubling estimate at p_ref
+        self.substeps, self.h, self.error_estimate = check.substeps, check.h, check.error_estimate
+        m = self.substeps
+        x_in = np.asarray(model.input_positions(p_ref), dtype=float)
+        offsets = x_in - x_in.min()
+        n_blocks = int(round((settle_s + duration_s) * fs))
+        keep = np.nonzero(np.arange(1, n_blocks + 1) / fs >= settle_s - 1e-12)[0]
+        n_keep = keep.size
+        self.spectral = band_hz is not None or power_weight is not None
+        if self.spectral:
+            cos, sin, c = spectral_rms_weights(n_keep, fs, band_hz, power_weight)
+            if c.size == 0:
+                raise InputError(f"band {band_hz}: no DFT bin of a {duration_s:g}-s record at {fs:g} Hz lies inside it")
+            Fc, Fs, cw = ca.DM(cos), ca.DM(sin), ca.DM(c)
+        p = ca.MX.sym("p", p_ref.size)
+        fun = block_function(model, m)
+        nx = fun.size1_in(0)
+        rms_all = []
+        for tr in self.tracks:
+            t_half = np.arange(2 * m * n_blocks + 1) * (self.h / 2)
+            W = sample_track_inputs(tr, model.input_axes, offsets, speed_ms, t_half)
+            _, qdd = chain_blocks(fun, ca.DM.zeros(nx), ca.DM(_blocks(W, m, n_blocks)), p, self.h, symbolic=True)
+            a = ca.mtimes(ca.DM(Cout), qdd[:, keep.tolist()])  # (n_out, n_keep)
+            if self.spectral:
+                re, im = ca.mtimes(a, Fc), ca.mtimes(a, Fs)
+                rms_all.append(ca.sqrt(ca.mtimes(re * re + im * im, cw)))
+            else:
+                a = a - ca.repmat(ca.sum2(a) / n_keep, 1, n_keep)
+                rms_all.append(ca.sqrt(ca.sum2(a * a) / n_keep))
+        #: p -> (n_runs, n_out) rms (m/s², or weighted m/s²)
+        self.function = ca.Function("ride_rms", [p], [ca.horzcat(*rms_all).T])
+        self.n_runs, self.n_out = len(self.tracks), Cout.shape[0]
+
+    def casadi(self, p):
+        """(n_runs, n_out) rms as a CasADi expression of ``p`` (MX or SX of size n_p)."""
+        return self.function(p)
+
+    def __call__(self, P) -> np.ndarray:
+        """(..., n_runs, n_out) rms of parameter vectors P (..., n_p), numpy."""
+        P = np.asarray(P, dtype=float)
+        flat = P.reshape(-1, P.shape[-1])
+        out = np.stack([np.array(self.function(row)) for row in flat]) if flat.shape[0] else np.zeros((0, self.n_runs, self.n_out))
+        return out.reshape(P.shape[:-1] + (self.n_runs, self.n_out))
+
+    def step_error(self, p) -> float:
+        """Step-doubling error estimate of the fixed step at the design ``p`` on the first track."""
+        run = integrate_track(self.model, np.asarray(p, dtype=float), self.tracks[0], self.speed_ms, self.duration_s,
+                              self.fs, settle_s=self.settle_s, substeps=self.substeps, tol=np.inf,
+                              error_dofs=self.error_dofs, backend="vm")
+        return float(run.error_estimate)
+
+
+def check_inputs_fixed(model, p_ref, moved) -> None:
+    """Raise InputError naming the first of ``moved`` ((name, p) pairs) whose p moves the track inputs."""
+    x0 = np.asarray(model.input_positions(p_ref), dtype=float)
+    for name, q in moved:
+        if not np.allclose(model.input_positions(q), x0, rtol=0, atol=1e-12):
+            raise InputError(f"parameter {name!r} moves the track inputs: it cannot be varied in a ride objective")
+
+
 class RideObjective:
     """A time-domain ride objective and its exact derivative, built once, evaluated many times.
 
     ``f(θ) = (1/n_runs) Σ_runs Σ_k w_k · rms_k(θ)``: the rms (mean removed, over the record
     after ``settle_s``) of the acceleration outputs, on every track of ``tracks``, with the
-    parameters ``names`` set to θ and the others from ``p``. The whole RK4 run (fixed step,
-    :func:`block_function` chained by ``mapaccum``) is one CasADi MX expression; its gradient
-    is CasADi's reverse-mode AD through every step (the discrete adjoint of the RK4 scheme, so it
-    is the exact derivative of the discretised objective).
-
-    The step is fixed at construction (:func:`choose_step`, then verified by step doubling at
-    ``p`` on the first track, refined until the estimate is below ``tol``) so that the objective
-    is a smooth function of θ. Parameters that move the track inputs (input positions) cannot
-    be varied: the inputs are sampled once.
+    parameters ``names`` set to θ and the others from ``p`` (:class:`RideRMS`; its gradient is
+    CasADi's reverse-mode AD through every RK4 step). Problem files reach the same objective by
+    ``quantity = "ride"`` (:class:`railsym.tuning.ride_term.RideTerm`).
 
     Parameters
     ----------
     model : railsym.model.Model
     p : (n_p,) parameters, SI, speed parameter set to ``speed_ms``
-    names : sequence of str, the parameters to vary
+    names : sequence of str, the parameters to vary (not ones that move the track inputs)
     tracks : sequence of TrackRealisation
     speed_ms, duration_s, settle_s, fs : the runs' settings (m/s, s, s, Hz)
     outputs : sequence of RideOutput
@@ -579,54 +716,35 @@ class RideObjective:
                 raise InputError(f"parameter {nm!r}: not a parameter of model {model.name!r}")
             idx.append(model.parameters.index(nm))
         self.index = np.array(idx, dtype=int)
-        if not tracks:
-            raise InputError("tracks: need at least one track")
         outputs = tuple(outputs)
         if not outputs:
             raise InputError("outputs: need at least one RideOutput")
-        x0 = np.asarray(model.input_positions(p), dtype=float)
-        for j, i in enumerate(self.index):
+        moved = []
+        for nm, i in zip(self.names, self.index):
             dp = p.copy()
             dp[i] = p[i] * 1.01 + 1e-3
-            if not np.allclose(model.input_positions(dp), x0, rtol=0, atol=1e-12):
-                raise InputError(f"parameter {self.names[j]!r} moves the track inputs: it cannot be varied in a ride objective")
-        # the step: chosen, then verified at p on the first track
-        check = integrate_track(model, p, tracks[0], speed_ms, duration_s, fs, settle_s=settle_s,
-                                shortest_wavelength_m=shortest_wavelength_m, tol=tol, substeps=substeps,
-                                error_dofs=[d for o in outputs for d in model.bodies[o.body]], backend="vm")
-        self.substeps, self.h, self.error_estimate = check.substeps, check.h, check.error_estimate
-        m = self.substeps
-        offsets = x0 - x0.min()
-        n_blocks = int(round((settle_s + duration_s) * fs))
-        keep = np.nonzero(np.arange(1, n_blocks + 1) / fs >= settle_s - 1e-12)[0]
+            moved.append((nm, dp))
+        check_inputs_fixed(model, p, moved)
         rows = []
         for o in outputs:
             if o.direction not in ("x", "y", "z"):
                 raise InputError(f"output direction {o.direction!r}: one of x, y, z")
             rows.append(point_output_matrix(model, o.body, o.point)["xyz".index(o.direction)])
-        Cout = np.array(rows)
+        self.rms = RideRMS(model, p, tracks, speed_ms, duration_s, np.array(rows), settle_s=settle_s, fs=fs,
+                           shortest_wavelength_m=shortest_wavelength_m, tol=tol, substeps=substeps,
+                           error_dofs=[d for o in outputs for d in model.bodies[o.body]])
+        self.substeps, self.h, self.error_estimate = self.rms.substeps, self.rms.h, self.rms.error_estimate
         w = np.array([float(o.weight) for o in outputs])
         theta = ca.MX.sym("theta", len(self.index))
         sel = np.zeros((p.size, len(self.index)))
         sel[self.index, np.arange(len(self.index))] = 1.0
         base = p.copy()
         base[self.index] = 0.0
-        P = ca.DM(base) + ca.mtimes(ca.DM(sel), theta)
-        fun = block_function(model, m)
-        nx = fun.size1_in(0)
-        rms_all = []
-        for tr in tracks:
-            t_half = np.arange(2 * m * n_blocks + 1) * (self.h / 2)
-            W = sample_track_inputs(tr, model.input_axes, offsets, speed_ms, t_half)
-            _, qdd = chain_blocks(fun, ca.DM.zeros(nx), ca.DM(_blocks(W, m, n_blocks)), P, self.h, symbolic=True)
-            a = ca.mtimes(ca.DM(Cout), qdd[:, keep.tolist()])  # (n_out, n_keep)
-            a = a - ca.repmat(ca.sum2(a) / keep.size, 1, keep.size)
-            rms_all.append(ca.sqrt(ca.sum2(a * a) / keep.size))
-        R = ca.horzcat(*rms_all).T  # (n_runs, n_out)
-        f = ca.sum1(ca.mtimes(R, ca.DM(w))) / len(tracks)
+        R = self.rms.casadi(ca.DM(base) + ca.mtimes(ca.DM(sel), theta))  # (n_runs, n_out)
+        f = ca.sum1(ca.mtimes(R, ca.DM(w))) / R.size1()
         self._f = ca.Function("ride_objective", [theta], [f, ca.vec(R)])
         self._fg = ca.Function("ride_objective_grad", [theta], [f, ca.gradient(f, theta), ca.vec(R)])
-        self.n_runs, self.n_out = len(tracks), len(outputs)
+        self.n_runs, self.n_out = self.rms.n_runs, self.rms.n_out
         self.x0 = p[self.index].copy()
 
     def value(self, theta) -> float:

@@ -19,11 +19,16 @@ The schema (keys of the contract in DESIGN.md; the rest are railsym's additions)
                  a [constants] name, or a problem-local name some [tied] expression uses
                  (e.g. zeta; start default the middle of its bounds in its scale)
     [tied]       NAME = "expression"      a parameter computed from variables, constants, parameters
-    [[objective]] quantity ("frf" | "psd"), response, outputs, norm ("peak" | "rms"), band_hz,
+    [[objective]] quantity ("frf" | "psd" | "ride"), response, outputs, norm ("peak" | "rms"), band_hz,
                  weight | normalize = "without_absorber";
                  frf: inputs = {input id or glob = amplitude}, ground_velocity (default true);
                  psd: spectrum, speed_kmh, irregularities (default: vertical and alignment,
-                 those the model has inputs for)
+                 those the model has inputs for);
+                 ride (time domain, nonlinear models too): spectrum, speed_kmh, irregularities
+                 (vertical, alignment), seeds (default [0, 1, 2]), record_s (default 6),
+                 settle_s (default 2), fs (default 100), shortest_wavelength_m (default: the
+                 spectrum's band), step_tolerance (default 1e-3); norm "rms" only, response
+                 "acceleration" only, band_hz optional (whole record without it)
     [[scenario]] name, speed_kmh, set = {NAME = number}
     [[constraint]] kind ("expression" | "static_deflection" | "stroke" | "max_real_eigenvalue"),
                  bound (upper bound), and per kind: expression | element, axis, g |
@@ -54,13 +59,17 @@ __all__ = ["Problem", "Variable", "ObjectiveSpec", "Scenario", "ConstraintSpec",
 #: The folder of the shipped problem files (data; read as files, never imported).
 PROBLEM_FOLDER = Path(__file__).resolve().parents[1] / "paper" / "problems"
 METHODS = ("ipopt", "de", "both")
-QUANTITIES = ("frf", "psd")
+QUANTITIES = ("frf", "psd", "ride")
 RESPONSES = ("displacement", "velocity", "acceleration")
 NORMS = ("peak", "rms")
 SCALES = ("log", "linear")
 CONSTRAINT_KINDS = ("expression", "static_deflection", "stroke", "max_real_eigenvalue")
 AGGREGATES = ("max", "sum")
 IRREGULARITIES = ("vertical", "alignment", "cross_level")
+#: The irregularities a synthesised track carries (:func:`railsym.simulate.synthesize_track`).
+RIDE_IRREGULARITIES = ("vertical", "alignment")
+#: Keys only a ``quantity = "ride"`` term has, with their defaults.
+RIDE_DEFAULTS = {"seeds": (0, 1, 2), "record_s": 6.0, "settle_s": 2.0, "fs": 100.0, "step_tolerance": 1e-3}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -170,13 +179,15 @@ class GridSpec:
 
 @dataclass(frozen=True)
 class ObjectiveSpec:
-    """One ``[[objective]]`` term: Σ over its outputs of weight · norm(output)."""
+    """One ``[[objective]]`` term: Σ over its outputs of weight · norm(output).
+
+    ``band_hz`` is None only for a ride term without a band (the rms of the whole record)."""
 
     quantity: str
     response: str
     outputs: tuple[str, ...]
     norm: str
-    band_hz: tuple[float, float]
+    band_hz: tuple[float, float] | None
     weight: float = 1.0
     normalize: str | None = None
     inputs: tuple[tuple[str, float], ...] = ()  # frf: (input id or glob, amplitude)
@@ -187,6 +198,13 @@ class ObjectiveSpec:
     where: str = ""
     #: a frequency weighting (railsym.comfort.power_weighting name): q is multiplied by |W(f)|²
     weighting: str | None = None
+    # ride (time domain): the seeded tracks and the runs' settings (s, s, Hz, m)
+    seeds: tuple[int, ...] = ()
+    record_s: float | None = None
+    settle_s: float | None = None
+    fs: float | None = None
+    shortest_wavelength_m: float | None = None
+    step_tolerance: float | None = None
 
 
 @dataclass(frozen=True)
@@ -469,14 +487,16 @@ class _Reader:
             where = self.w(f"[[objective]] {i + 1}")
             q = _text(o.get("quantity"), f"{where} quantity", QUANTITIES)
             common = {"quantity", "response", "outputs", "norm", "band_hz", "weight", "normalize", "weighting"}
-            extra = {"frf": {"inputs", "ground_velocity"}, "psd": {"spectrum", "speed_kmh", "irregularities"}}[q]
+            psd = {"spectrum", "speed_kmh", "irregularities"}
+            extra = {"frf": {"inputs", "ground_velocity"}, "psd": psd,
+                     "ride": psd | set(RIDE_DEFAULTS) | {"shortest_wavelength_m"}}[q]
             self.unknown(o, common | extra, where)
             outputs = o.get("outputs")
             if isinstance(outputs, str):
                 outputs = [outputs]
             if not isinstance(outputs, list) or not outputs or any(not isinstance(x, str) for x in outputs):
                 raise InputError(f"{where} outputs: expected a non-empty list of DOF ids or \"body:x,y,z\" points")
-            if "band_hz" not in o:
+            if "band_hz" not in o and q != "ride":
                 raise InputError(f"{where}: missing key 'band_hz'")
             if "weight" in o and "normalize" in o:
                 raise InputError(f"{where}: give weight or normalize, not both")
@@ -484,8 +504,9 @@ class _Reader:
             if normalize is not None:
                 _text(normalize, f"{where} normalize", ("without_absorber",))
             spec = dict(quantity=q, response=_text(o.get("response", "acceleration"), f"{where} response", RESPONSES),
-                        outputs=tuple(outputs), norm=_text(o.get("norm", "peak"), f"{where} norm", NORMS),
-                        band_hz=_band(o["band_hz"], f"{where} band_hz"),
+                        outputs=tuple(outputs),
+                        norm=_text(o.get("norm", "rms" if q == "ride" else "peak"), f"{where} norm", NORMS),
+                        band_hz=_band(o["band_hz"], f"{where} band_hz") if "band_hz" in o else None,
                         weight=_number(o.get("weight", 1.0), f"{where} weight"), normalize=normalize, where=where)
             if "weighting" in o:
                 spec["weighting"] = _text(o["weighting"], f"{where} weighting", POWER_WEIGHTING_NAMES)
@@ -498,8 +519,10 @@ class _Reader:
                 if not isinstance(gv, bool):
                     raise InputError(f"{where} ground_velocity: expected true or false")
                 spec["ground_velocity"] = gv
-            else:
+            elif q == "psd":
                 spec.update(self.psd_keys(o, where))
+            else:
+                spec.update(self.ride_keys(o, where, spec))
             out.append(ObjectiveSpec(**spec))
         return tuple(out)
 
@@ -514,6 +537,39 @@ class _Reader:
         if not isinstance(irr, list) or ("irregularities" in o and not irr) or any(k not in IRREGULARITIES for k in irr):
             raise InputError(f"{where} irregularities: expected a list among {', '.join(IRREGULARITIES)}")
         return dict(spectrum=_text(o["spectrum"], f"{where} spectrum"), speed_kmh=sp_, irregularities=tuple(irr))
+
+    def ride_keys(self, o, where, spec) -> dict:
+        """The keys of a time-domain (``quantity = "ride"``) term, checked."""
+        if spec["response"] != "acceleration":
+            raise InputError(f"{where} response: a ride term is the rms of accelerations; "
+                             f"{spec['response']!r} is not supported")
+        if spec["norm"] != "rms":
+            raise InputError(f"{where} norm: a ride term is an rms over the record; 'peak' is not supported")
+        out = self.psd_keys(o, where)
+        if any(k not in RIDE_IRREGULARITIES for k in out["irregularities"]):
+            raise InputError(f"{where} irregularities: a synthesised track has {', '.join(RIDE_IRREGULARITIES)} only")
+        seeds = o.get("seeds", list(RIDE_DEFAULTS["seeds"]))
+        if (not isinstance(seeds, list) or not seeds
+                or any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in seeds)):
+            raise InputError(f"{where} seeds: expected a non-empty list of integers >= 0, got {seeds!r}")
+        if len(set(seeds)) != len(seeds):
+            raise InputError(f"{where} seeds: {seeds!r} repeats a seed")
+        out["seeds"] = tuple(int(x) for x in seeds)
+        for key in ("record_s", "settle_s", "fs", "step_tolerance"):
+            v = _number(o.get(key, RIDE_DEFAULTS[key]), f"{where} {key}")
+            if not (v >= 0 if key == "settle_s" else v > 0):
+                raise InputError(f"{where} {key}: must be {'>= 0' if key == 'settle_s' else '> 0'}, got {v:g}")
+            out[key] = v
+        if out["record_s"] * out["fs"] < 8:
+            raise InputError(f"{where} record_s: {out['record_s']:g} s at fs {out['fs']:g} Hz gives fewer than 8 samples")
+        if spec["band_hz"] is not None and spec["band_hz"][0] > out["fs"] / 2:
+            raise InputError(f"{where} band_hz: starts above the Nyquist frequency fs/2 = {out['fs'] / 2:g} Hz")
+        if "shortest_wavelength_m" in o:
+            v = _number(o["shortest_wavelength_m"], f"{where} shortest_wavelength_m")
+            if not v > 0:
+                raise InputError(f"{where} shortest_wavelength_m: must be > 0, got {v:g}")
+            out["shortest_wavelength_m"] = v
+        return out
 
     def scenarios(self) -> tuple[Scenario, ...]:
         out = []

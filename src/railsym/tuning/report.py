@@ -18,7 +18,9 @@ def design_summary(bp: BoundProblem, d: Design) -> dict:
     return {
         "objective": d.fun,
         "scenarios": dict(zip(names, d.scenario_values)),
-        "norms": {names[s]: [[{"output": o, "value": v, "f_hz": f} for o, v, f in term] for term in per]
+        # f_hz: where the quantity is largest (None for a ride term: a time record has no grid)
+        "norms": {names[s]: [[{"output": o, "value": v, "f_hz": None if np.isnan(f) else f} for o, v, f in term]
+                             for term in per]
                   for s, per in enumerate(d.norms)},
         "constraints": [{"name": n, "value": v, "bound": b} for n, v, b in d.constraints],
         **({"max_real_eigenvalue": dict(zip(names, d.max_real_eigenvalue))} if d.max_real_eigenvalue else {}),
@@ -62,6 +64,7 @@ def _method_block(bp: BoundProblem, r: TuneResult, grad: dict | None) -> dict:
                          "active": c.active, "satisfied": c.satisfied} for c in r.constraints],
         "design": design_summary(bp, r.extras["design"]),
         "history": list(r.history),
+        **({"ride_step_error": r.extras["ride_step_error"]} if "ride_step_error" in r.extras else {}),
     }
 
 
@@ -108,13 +111,17 @@ def _axis_label(output: str, quantity: str, response: str) -> str:
         unit = "rad" + unit[1:]
     if quantity == "frf":
         return f"|H| (({unit})/m)" if unit else "|H|"
+    if quantity == "ride":
+        return f"Welch PSD, first seed (({unit})²/Hz)"
     return f"PSD (({unit})²/Hz)" if unit else "PSD per Hz"
 
 
 def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str:
     """Panels of |H| (frf) or S (psd) of every objective output on the check grid, one curve per
-    design ({label: scaled x}), in the first scenario; with several scenarios a last panel shows
-    each design's objective per scenario (the worst case is what ``max`` minimises)."""
+    design ({label: scaled x}), in the first scenario; a ride term's panel shows the Welch PSD of
+    the simulated record on its first seed (:meth:`RideTerm.record_psd`). With several scenarios
+    a last panel shows each design's objective per scenario (the worst case is what ``max``
+    minimises)."""
     from ..figures import plt
 
     panels = [(i, o) for i, e in enumerate(bp.entries[0]) for o in range(len(e.term.outputs))]
@@ -125,15 +132,17 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
     fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.0 * rows), squeeze=False)
     styles = ["-", "--", "-.", ":", (0, (3, 1, 1, 1))]
     f = bp.grids["check"]
-    curves = {}
+    curves = {}  # label -> {term index: (frequencies, (n_f, n_out) values)}
     for label, x in designs.items():
         P = bp.params(np.asarray(x, dtype=float), 0)
-        curves[label] = bp.grid_q(P, 0, f)
+        curves[label] = {e.spec_index: (ff, q ** e.term.power) for q, e, ff in bp.grid_q(P, 0, f)}
+        for i in bp.ride_terms[0]:
+            curves[label][bp.entries[0][i].spec_index] = bp.entries[0][i].term.record_psd(P)
     for ax, (i, o) in zip(axes.flat, panels):
-        for k, (label, qs) in enumerate(curves.items()):
-            q, e, ff = qs[i]
-            ax.plot(ff, q[:, o] ** e.term.power, ls=styles[k % len(styles)], lw=1.2, label=label)
         e = bp.entries[0][i]
+        for k, (label, qs) in enumerate(curves.items()):
+            ff, y = qs[e.spec_index]
+            ax.plot(ff, y[:, o], ls=styles[k % len(styles)], lw=1.2, label=label)
         ax.set_title(f"{e.term.outputs[o]} ({e.term.spec.quantity}, {e.term.spec.response})", fontsize=9)
         if ff[-1] > 20 * max(ff[0], 1e-12):
             ax.set_xscale("log")

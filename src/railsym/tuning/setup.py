@@ -23,6 +23,7 @@ from ..stability import with_speed
 from .direct import matrices_function
 from .objectives import group_terms, make_constraint, make_term
 from .problem import Expression, GridSpec, Problem
+from .ride_term import RideTerm
 
 __all__ = ["BoundProblem", "TermEntry", "Design"]
 
@@ -41,7 +42,8 @@ class Design:
     """The check-grid evaluation of one design (what every method's result is reported by).
 
     ``fun``: the aggregated objective; ``scenario_values``: each scenario's Σ weight · norm;
-    ``norms``: per scenario, per term, (output, value, f_hz) of each output; ``constraints``:
+    ``norms``: per scenario, per term (the problem's order), (output, value, f_hz) of each output
+    (f_hz is the peak frequency of a peak norm, NaN for a ride term); ``constraints``:
     (name, value, bound) per scenario and constraint; ``max_real_eigenvalue``: per scenario
     (psd problems), else None.
     """
@@ -58,6 +60,21 @@ def _default_grid(kind: str, band) -> GridSpec:
     if kind == "solver":
         return GridSpec(((max(lo, hi * 1e-3), hi, 300, "geometric"),))
     return GridSpec(((lo, hi, 2000 if kind == "de" else 4000, "linear"),))
+
+
+def _term_for(model, spec, p_ref, speed, moving=()):
+    """The term object of an objective spec: a time-domain :class:`RideTerm` or a grid term."""
+    if spec.quantity == "ride":
+        return RideTerm(model, spec, p_ref, speed, moving)
+    return make_term(model, spec, p_ref, speed, moving)
+
+
+def _objective_band(problem) -> tuple[float, float]:
+    """The band of the default frequency grids: the objective terms' bands, else the constraints'
+    (a problem of ride terms without bands has no grid terms; its stroke constraints may)."""
+    bands = [o.band_hz for o in problem.objectives if o.band_hz is not None]
+    bands = bands or [c.band_hz for c in problem.constraints if c.band_hz is not None] or [(0.1, 50.0)]
+    return min(b[0] for b in bands), max(b[1] for b in bands)
 
 
 def _midpoint(v) -> float:
@@ -127,19 +144,26 @@ class BoundProblem:
         self.tied = self._tied(problem, where)
         self.scenarios = problem.scenarios or ()
         self.bases = [self._scenario_base(s) for s in (self.scenarios or (None,))]
-        band = (min(o.band_hz[0] for o in problem.objectives), max(o.band_hz[1] for o in problem.objectives))
+        band = _objective_band(problem)
         self.band = band
         self.grids = {k: (problem.grids.get(k) or _default_grid(k, band)).hz() for k in ("solver", "de", "check")}
         self.refine = bool(problem.grids.get("refine_peaks", True))
         x0 = self.x_start()
         self.entries = [self._terms(i, x0) for i in range(len(self.bases))]
-        self.groups = [group_terms([e.term for e in ents]) for ents in self.entries]
+        #: per scenario: the grid terms grouped for joint solves (indices into the entries), and
+        #: the indices of the time-domain (ride) terms, which have no frequency grid
+        self.groups, self.ride_terms = [], []
+        for ents in self.entries:
+            grid = [i for i, e in enumerate(ents) if not isinstance(e.term, RideTerm)]
+            self.groups.append([(g, [grid[k] for k in idx]) for g, idx in group_terms([ents[i].term for i in grid])])
+            self.ride_terms.append([i for i, e in enumerate(ents) if isinstance(e.term, RideTerm)])
         vnames = {v.name for v in self.variables} | {n for n, _ in self.tied}
         self.constraint_objs = [
             [make_constraint(m, self.source, c, self._values(i, x0), vnames, self.names + tuple(self.constants),
                              self.index, self.constants, self.params(x0, i), self.bases[i][1])
              for c in problem.constraints] for i in range(len(self.bases))]
-        self.has_psd = any(o.quantity == "psd" for o in problem.objectives)
+        # random-track objectives are meaningless on an unstable model: such designs get +inf
+        self.has_psd = any(o.quantity in ("psd", "ride") for o in problem.objectives)
         self._mat_fns: dict = {}  # memo of matrices_fn
         self._last_design = None  # memo of evaluate
 
@@ -188,7 +212,7 @@ class BoundProblem:
             if s.speed_kmh is not None:
                 speed = s.speed_kmh / 3.6
         if speed is None:
-            speeds = {o.speed_kmh for o in self.problem.objectives if o.quantity == "psd"}
+            speeds = {o.speed_kmh for o in self.problem.objectives if o.quantity in ("psd", "ride")}
             if len(speeds) == 1:
                 speed = speeds.pop() / 3.6
         if speed is not None:
@@ -315,7 +339,7 @@ class BoundProblem:
             moving.append((v.name, self.params(x, scenario)))
         out = []
         for i, spec in enumerate(self.problem.objectives):
-            term = make_term(self.model, spec, p0, speed, moving)
+            term = _term_for(self.model, spec, p0, speed, moving)
             w = np.full(len(term.outputs), spec.weight)
             if spec.normalize == "without_absorber":
                 w = 1.0 / self._without_norms(spec, scenario, speed)
@@ -338,7 +362,7 @@ class BoundProblem:
             raise InputError(f"{where} normalize: the model without absorber {wm.name!r} has parameter "
                              f"{missing[0]!r}, which model {self.model.name!r} lacks")
         pw = np.array([self.bases[scenario][0][self.index[n]] for n in wm.parameters])
-        term = make_term(wm, spec, pw, speed)
+        term = _term_for(wm, spec, pw, speed)
         val, _ = term.norms(pw, self.grids["check"], refine=self.refine)
         if np.any(val <= 0):
             raise InputError(f"{where} normalize: an output is zero without the absorber")
@@ -357,6 +381,9 @@ class BoundProblem:
             tot = np.zeros(X.shape[:-1])
             for q, e, ff in self.grid_q(P, s, f):
                 tot = tot + e.term.values(q, ff) @ e.weights
+            for i in self.ride_terms[s]:
+                e = entries[i]
+                tot = tot + e.term.numpy_values(P) @ e.weights
             if self.has_psd:
                 mr, tol = max_real_eigenvalue(self.model.M(P), self.model.C(P), self.model.K(P))
                 tot = np.where(mr > tol, np.inf, tot)
@@ -364,7 +391,7 @@ class BoundProblem:
         return np.stack(out, axis=-1)
 
     def grid_q(self, P, scenario: int, f_hz):
-        """(q, entry, in-band grid) of every term of a scenario on a grid, numpy (grouped solves)."""
+        """(q, entry, in-band grid) of every grid term (FRF, PSD) of a scenario, numpy (grouped solves)."""
         out = []
         for g, idx in self.groups[scenario]:
             ff = g.in_band(f_hz)
@@ -414,13 +441,18 @@ class BoundProblem:
         vals, norms, mrs = [], [], []
         for s, entries in enumerate(self.entries):
             P = self.params(x, s)
-            tot, per = 0.0, []
+            tot, per = 0.0, {}
             for q, e, _ in self.grid_q(P, s, self.grids["check"]):
-                val, fpk = e.term.norms(P, self.grids["check"], refine=self.refine, q=q)
+                per[e.spec_index] = e.term.norms(P, self.grids["check"], refine=self.refine, q=q)
+            for i in self.ride_terms[s]:
+                per[entries[i].spec_index] = entries[i].term.norms(P)
+            rows = []
+            for e in entries:  # in the order of the problem's terms
+                val, fpk = per[e.spec_index]
                 tot += float(val @ e.weights)
-                per.append(tuple((o, float(v), float(fp)) for o, v, fp in zip(e.term.outputs, val, fpk)))
+                rows.append(tuple((o, float(v), float(fp)) for o, v, fp in zip(e.term.outputs, val, fpk)))
             vals.append(tot)
-            norms.append(tuple(per))
+            norms.append(tuple(rows))
             if self.has_psd:
                 mrs.append(float(max_real_eigenvalue(self.model.M(P), self.model.C(P), self.model.K(P))[0]))
         cv = self.constraint_values(x) if self.problem.constraints else np.zeros(0)

@@ -86,6 +86,15 @@ def _finish(bp: BoundProblem, method, xs, grid_fun, success, status, message, nf
             history, lam=None, grid_points=0, rounds=0, starts=1, extras=None) -> TuneResult:
     d = bp.evaluate(xs)
     names = [b[2] for b in bp.bases]
+    extras = dict(extras or {})
+    if any(bp.ride_terms) and "ride_step_error" not in extras:
+        # the fixed RK4 step was verified at the start; the result is checked again
+        extras["ride_step_error"] = [
+            {"scenario": bp.bases[s][2], "term": bp.entries[s][i].term.spec.where,
+             "at_start": float(bp.entries[s][i].term.error_estimate),
+             "at_result": bp.entries[s][i].term.step_error(bp.params(xs, s)),
+             "tolerance": float(bp.entries[s][i].term.spec.step_tolerance)}
+            for s in range(len(bp.entries)) for i in bp.ride_terms[s]]
     return TuneResult(
         x=np.array([v.from_scaled(xi) for v, xi in zip(bp.variables, xs)]), fun=d.fun, success=bool(success),
         status=int(status), message=str(message), nfev=int(nfev), njev=int(njev), nit=int(nit), method=method,
@@ -93,7 +102,7 @@ def _finish(bp: BoundProblem, method, xs, grid_fun, success, status, message, nf
         grid_fun=float(grid_fun), scenario_values=dict(zip(names, d.scenario_values)),
         constraints=_constraint_results(bp, xs, lam), wall_s=float(wall), setup_s=float(setup),
         history=tuple(history), grid_points=int(grid_points), exchange_rounds=int(rounds), starts=int(starts),
-        extras=dict(extras or {}, design=d))
+        extras=dict(extras, design=d))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -125,6 +134,9 @@ class _Epigraph:
                     Qs[i] = item
             for i, e in enumerate(entries):
                 key = (s, i)
+                if i in bp.ride_terms[s]:  # time domain: a smooth term, AD through the simulation
+                    Js = Js + ca.dot(ca.DM(e.weights), e.term.casadi_values(p))
+                    continue
                 Q, f, q0, rows = Qs[i]
                 if e.term.norm == "rms":
                     Js = Js + ca.dot(ca.DM(e.weights), e.term.casadi_values(Q, f))
@@ -303,13 +315,13 @@ def _exchange_points(bp: BoundProblem, x, grids, fraction) -> tuple[float, dict]
     for s, entries in enumerate(bp.entries):
         P = bp.params(x, s)
         found = []
-        for i, (q, e, ff) in enumerate(bp.grid_q(P, s, f)):
+        for q, e, ff in bp.grid_q(P, s, f):
             if e.term.norm != "peak":
                 continue
             pts = []
             for o in range(q.shape[-1]):
                 top = q[:, o].max()
-                pts.append(design.norms[s][i][o][2])  # the (refined) peak frequency
+                pts.append(design.norms[s][e.spec_index][o][2])  # the (refined) peak frequency
                 pts += [fq for fq, v in local_maxima(ff, q[:, o], min_prominence=0.01) if v >= fraction * top]
             pts = (np.asarray(pts)[:, None] * (1.0 + np.asarray(EXCHANGE_PATCH)[None, :])).ravel()
             found.append(pts[(pts >= e.term.band[0]) & (pts <= e.term.band[1])])
@@ -326,7 +338,9 @@ def _grid_objective(bp: BoundProblem, x, grids) -> float:
     vals = []
     for s in range(len(bp.entries)):
         P = bp.params(x, s)
-        vals.append(sum(float(e.term.values(q, ff) @ e.weights) for q, e, ff in bp.grid_q(P, s, grids[s])))
+        vals.append(sum(float(e.term.values(q, ff) @ e.weights) for q, e, ff in bp.grid_q(P, s, grids[s]))
+                    + sum(float(bp.entries[s][i].term.numpy_values(P) @ bp.entries[s][i].weights)
+                          for i in bp.ride_terms[s]))
     return float(max(vals) if bp.problem.aggregate == "max" else sum(vals))
 
 
@@ -428,6 +442,8 @@ def tune_ipopt(bp: BoundProblem, x0=None, maxiter: int = 500, tol: float = 1e-8,
         raise InputError(f"presolve {presolve!r}: expected 'smooth' or None")
     t_pre = time.perf_counter() - t_pre
     grids = dict(grids) if grids else {s: np.array(bp.grids["solver"]) for s in range(len(bp.entries))}
+    if not any(e.term.norm == "peak" for ents in bp.entries for e in ents):
+        exchange_rounds = 0  # no peak: no grid point to exchange, one solve at the final tolerance
     full = None
     if coarse and int(coarse) > 1 and exchange_rounds > 0 and all(g.size > 3 * int(coarse) for g in grids.values()):
         full = grids  # the first (loose) solve on every coarse-th point; the full grid from the next round on
@@ -695,6 +711,9 @@ def gradient_check(bp: BoundProblem, x=None, h: float = 1e-6) -> dict:
             for Q, i in zip(grp.casadi_q(p, f), idx):
                 byterm[i] = Q
         for i, e in enumerate(entries):
+            if i in bp.ride_terms[s]:
+                Js = Js + ca.dot(ca.DM(e.weights), e.term.casadi_values(p))
+                continue
             ff = e.term.in_band(f)
             Q = byterm[i]
             Qs.append(ca.vec(Q))
@@ -722,7 +741,7 @@ def gradient_check(bp: BoundProblem, x=None, h: float = 1e-6) -> dict:
             for c in bp.constraint_objs[s]:
                 v = c.numpy_value_on(P, f) if hasattr(c, "numpy_value_on") else c.numpy_value(P)
                 out.append(np.atleast_1d(v))
-        return np.concatenate(out)
+        return np.concatenate(out) if out else np.zeros(0)
 
     gfd, jfd = np.zeros(nv), np.zeros_like(jac)
     for j in range(nv):
@@ -745,12 +764,13 @@ def gradient_check(bp: BoundProblem, x=None, h: float = 1e-6) -> dict:
                 col[:, j] = (GroupDirect(bp.matrices_fn(s), g, f).evaluate(x + e)[0].ravel(order="F")
                              - GroupDirect(bp.matrices_fn(s), g, f).evaluate(x - e)[0].ravel(order="F")) / (2 * h)
             jfd_d.append(col)
-    jd, jfd_d = np.vstack(jd), np.vstack(jfd_d)
+    jd, jfd_d = (np.vstack(a) if a else np.zeros((0, nv)) for a in (jd, jfd_d))
+    qn = numpy_q(x)
     return {"direct_jacobian_rel_err": float(np.linalg.norm(jd - jfd_d) / max(np.linalg.norm(jfd_d), 1e-300)),
             "objective_rel_err": float(np.linalg.norm(grad - gfd) / max(np.linalg.norm(gfd), 1e-300)),
             "jacobian_rel_err": float(np.linalg.norm(jac - jfd) / max(np.linalg.norm(jfd), 1e-300)),
             "objective_value_rel_err": float(abs(float(val.ravel()[0]) - g_np) / abs(g_np)),
-            "value_rel_err": float(np.abs(qv.ravel() - numpy_q(x)).max() / max(np.abs(qv).max(), 1e-300)),
+            "value_rel_err": float(np.abs(qv.ravel() - qn).max() / max(np.abs(qv).max(), 1e-300)) if qn.size else 0.0,
             "step": h, "gradient_casadi": grad.tolist(), "gradient_fd": gfd.tolist(), "x": x.tolist(),
             "variables": [("log10 " if v.scale == "log" else "") + v.name for v in bp.variables]}
 
