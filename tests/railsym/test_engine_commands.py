@@ -54,6 +54,7 @@ def test_multistart_returns_the_best_start_and_its_first_start_is_a_plain_ipopt_
     assert tune_ipopt(bp, exchange_rounds=1).fun == starts[0]["fun"]  # start 0 is the problem's start design
 
 
+@pytest.mark.xdist_group("dask_cluster")  # the xdist worker that holds test_sweep.py's cluster
 def test_ride_seeds_and_tune_starts_give_identical_numbers_serially_and_on_a_2_worker_cluster(cluster):
     serial, = run_ensembles([JOB], scheduler="none", progress=False)
     on_cluster, = run_ensembles([JOB], scheduler=cluster, progress=False)

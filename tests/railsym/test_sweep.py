@@ -21,6 +21,10 @@ from railsym.study.summary import summarize
 from railsym.study.sweep import expand, read_study, run_study
 from tests.conftest import run_cli
 
+#: One xdist worker runs this module and the cluster test of test_engine_commands.py (``--dist
+#: loadgroup`` in pyproject.toml): one LocalCluster and one serial reference per run, not one per worker.
+pytestmark = pytest.mark.xdist_group("dask_cluster")
+
 RIDE_STUDY = """
 [study]
 model = "vehicle_28dof"
@@ -114,12 +118,9 @@ def test_a_tuning_result_file_is_a_design(tmp_path):
 
 def test_ride_sweep_is_identical_serially_on_a_2_worker_cluster_and_after_interrupt_and_resume(
         ride_study, serial_ride, cluster, tmp_path):
+    """Every one of the 16 tasks runs on the cluster once: 5 before an interrupt, the rest on resume;
+    the 16 results are the serial ones, exactly, and both workers computed some of them."""
     ref = _results(serial_ride.run)
-    on_cluster = run_study(ride_study, scheduler=cluster, store=tmp_path / "cluster", progress=False)
-    assert on_cluster.run.counts() == {"done": 16, "failed": 0, "skipped": 0}
-    assert _results(on_cluster.run) == ref
-    workers = {r["worker"] for r in Store(tmp_path / "cluster").records()}
-    assert len(workers) == 2  # both workers computed
 
     def interrupt(pr):
         if pr.done >= 5:
@@ -130,8 +131,11 @@ def test_ride_sweep_is_identical_serially_on_a_2_worker_cluster_and_after_interr
     finished = len(Store(tmp_path / "resumed").keys())
     assert 5 <= finished < 16
     resumed = run_study(ride_study, scheduler=cluster, store=tmp_path / "resumed", progress=False)
-    assert resumed.run.skipped == finished and resumed.run.done == 16 - finished
+    assert resumed.run.counts() == {"done": 16 - finished, "failed": 0, "skipped": finished}
     assert _results(resumed.run) == ref
+    records = list(Store(tmp_path / "resumed").records())
+    assert len(records) == 16 and all(r["status"] == "done" for r in records)
+    assert len({r["worker"] for r in records}) == 2  # both workers computed
 
 
 @pytest.mark.slow  # ~9 s on 2 shared cores; the determinism test above keeps a cluster in the default run
