@@ -87,21 +87,29 @@ def _build(repo, *args):
 def test_rebuild_is_byte_identical_and_check_catches_hand_edits(checkout_copy):
     gen = checkout_copy / "generated"
     before = {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()}
-    # Two models stand for all (the 12-DOF and the nonlinear, composed HSLDS vehicle); CI's
-    # `python build.py --check` rebuilds every one and compares it byte for byte.
-    assert _build(checkout_copy, "--model", "two_body_12dof", "--model", "vehicle_28dof_hslds").returncode == 0
+    # The 12-DOF model stands for all here (the slow test below rebuilds the nonlinear, composed
+    # HSLDS vehicle too); CI's `python build.py --check` rebuilds every one and compares it byte for byte.
+    one = ("--model", "two_body_12dof")
+    assert _build(checkout_copy, *one).returncode == 0
     after = {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()}
     assert before == after
-    one = ("--model", "two_body_12dof")
     assert _build(checkout_copy, "--check", *one).returncode == 0
     f = gen / "two_body_12dof_numpy.py"
     f.write_text(f.read_text().replace("out[..., 0, 0] = p_m1", "out[..., 0, 0] = 2 * p_m1"))
     r = _build(checkout_copy, "--check", *one)
     assert r.returncode == 1 and "stale: generated/two_body_12dof_numpy.py" in r.stderr
-    # a model-file edit makes generated/ stale too
-    assert _build(checkout_copy, *one).returncode == 0
+    # a model-file edit makes generated/ stale too (the hand edit undone first: generated/ is as built)
+    f.write_bytes(before[f.name])
     mf = checkout_copy / "derive" / "models" / "two_body_12dof.toml"
     mf.write_text(mf.read_text().replace('"h3"] }', '"h3 + 0.01"] }'))
     assert _build(checkout_copy, "--check", *one).returncode == 1
     r = _build(checkout_copy, "--model", "no_such_model")
     assert r.returncode == 2 and "unknown model 'no_such_model'" in r.stderr
+
+
+@pytest.mark.slow  # two derivations in a subprocess; the default run rebuilds the 12-DOF model above
+def test_rebuild_of_the_12dof_and_the_nonlinear_hslds_vehicle_is_byte_identical(checkout_copy):
+    gen = checkout_copy / "generated"
+    before = {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()}
+    assert _build(checkout_copy, "--model", "two_body_12dof", "--model", "vehicle_28dof_hslds").returncode == 0
+    assert {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()} == before
