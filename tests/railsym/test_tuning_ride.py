@@ -7,6 +7,7 @@ variant, the optimum of the frequency-domain (pseudo-excitation) rms of the same
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,6 +76,12 @@ b = { body = "car", point = [0, 0, 0.3] }
 k = [0, 0, 0]
 c = [0, 0, "c2"]
 hslds = { axis = "z", k_ez = "k2", k_v = "kv", p = "ph" }
+
+[[measuring_point]]
+name = "floor"
+body = "car"
+point = ["a/3", 0, 0.3]
+directions = ["z"]
 """
 
 PARAMS = """
@@ -259,3 +266,33 @@ def test_cli_tune_ride_problem_json_and_plot_and_a_bad_file_exits_2(tmp_path, ca
     bad.write_text(PROBLEM.format(quantity="ride", extra=RIDE + "\nnorm = \"peak\""))
     code, out, err = run_cli(["tune", model_file, "--problem", str(bad)], capsys)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "norm" in err
+
+
+def test_a_measuring_point_name_is_the_same_output_as_its_body_point(tmp_path):
+    model_file, _ = _files(tmp_path)
+    by_point = tmp_path / "point.toml"
+    by_point.write_text(PROBLEM.format(quantity="ride", extra=RIDE).replace('"car:0,0,0.3:z"', '"car:3,0,0.3:z"'))
+    by_name = tmp_path / "name.toml"
+    by_name.write_text(PROBLEM.format(quantity="ride", extra=RIDE).replace('"car:0,0,0.3:z"', '"floor"'))
+    a, b = tuning.bind(str(by_point), model_file), tuning.bind(str(by_name), model_file)
+    assert b.entries[0][0].term.outputs == ("floor:z",)
+    x = a.x_start()
+    assert float(b.objective(x)) == pytest.approx(float(a.objective(x)), rel=1e-12)
+
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "docs" / "examples" / "tuning" / "hslds_ride.toml"
+
+
+def test_the_documented_hslds_ride_problem_reads_as_two_ride_terms():
+    pr = tuning.Problem.from_file(EXAMPLE)
+    assert [o.quantity for o in pr.objectives] == ["ride", "ride"]
+    assert [o.weighting for o in pr.objectives] == ["Wb", "Wd"]
+    assert pr.model == "vehicle_28dof_hslds" and pr.objectives[0].seeds == (0, 1, 2)
+
+
+@pytest.mark.slow
+def test_the_documented_hslds_ride_problem_binds_and_its_gradient_matches_central_differences():
+    bp = tuning.bind(str(EXAMPLE))
+    assert [e.term.outputs for e in bp.entries[0]] == [("middle:z", "bogie2:z"), ("middle:y", "bogie2:y")]
+    g = tuning.gradient_check(bp, h=1e-5)
+    assert g["objective_rel_err"] < 1e-5

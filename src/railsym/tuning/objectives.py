@@ -44,10 +44,23 @@ __all__ = ["FRFTerm", "PSDTerm", "TermGroup", "group_terms", "make_term", "outpu
            "Stroke", "MaxRealEigenvalue", "make_constraint", "trapezoid_weights"]
 
 
-def output_matrix(model, outputs, where: str) -> tuple[np.ndarray, tuple[str, ...]]:
-    """Rows of ψ and their names for DOF ids ``body.dof`` and body points ``body:x,y,z`` (or ``body:x,y,z:axis``)."""
+def output_matrix(model, outputs, where: str, p=None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Rows of ψ and their names for DOF ids ``body.dof``, body points ``body:x,y,z`` (or
+    ``body:x,y,z:axis``) and the model's measuring points ``NAME`` (its declared directions) or
+    ``NAME:axis``; a measuring point's position is taken at the parameters ``p`` (n_p,)."""
     rows, names = [], []
+    declared = model.measuring_points
     for o in outputs:
+        head, _, axis = o.partition(":")
+        if head in declared and (not axis or axis in ("x", "y", "z")):
+            if p is None:
+                raise InputError(f"{where} outputs: {o!r}: a measuring point needs the parameters of the design")
+            mp = declared[head]
+            psi = point_output_matrix(model, mp.body, model.measuring_point_positions(p)[head])
+            for ax in ([axis] if axis else mp.directions):
+                rows.append(psi["xyz".index(ax)])
+                names.append(f"{head}:{ax}")
+            continue
         if ":" in o:
             parts = o.split(":")
             body = parts[0]
@@ -72,7 +85,7 @@ def output_matrix(model, outputs, where: str) -> tuple[np.ndarray, tuple[str, ..
         else:
             if o not in model.dofs:
                 raise InputError(f"{where} outputs: unknown output {o!r} (model {model.name!r} DOFs: "
-                                 f"{', '.join(model.dofs)})")
+                                 f"{', '.join(model.dofs)}; measuring points: {', '.join(declared) or 'none'})")
             rows.append(dof_output_matrix(model, [o])[0])
             names.append(o)
     return np.array(rows), tuple(names)
@@ -93,9 +106,9 @@ class _Term:
 
     power: float
 
-    def __init__(self, model, spec: ObjectiveSpec, speed_ms: float | None):
+    def __init__(self, model, spec: ObjectiveSpec, speed_ms: float | None, p_ref=None):
         self.model, self.spec, self.speed = model, spec, speed_ms
-        self.psi, self.outputs = output_matrix(model, spec.outputs, spec.where)
+        self.psi, self.outputs = output_matrix(model, spec.outputs, spec.where, p_ref)
         self.norm = spec.norm
         self.band = spec.band_hz
         self.weighting = spec.weighting
@@ -168,8 +181,8 @@ class FRFTerm(_Term):
 
     power = 0.5
 
-    def __init__(self, model, spec: ObjectiveSpec, speed_ms: float | None = None):
-        super().__init__(model, spec, speed_ms)
+    def __init__(self, model, spec: ObjectiveSpec, speed_ms: float | None = None, p_ref=None):
+        super().__init__(model, spec, speed_ms, p_ref)
         phi = np.zeros(len(model.inputs))
         for pattern, amp in spec.inputs:
             hit = [i for i, n in enumerate(model.inputs) if fnmatch.fnmatchcase(n, pattern)]
@@ -205,7 +218,7 @@ class PSDTerm(_Term):
     power = 1.0
 
     def __init__(self, model, spec: ObjectiveSpec, speed_ms: float, p_ref: np.ndarray):
-        super().__init__(model, spec, speed_ms)
+        super().__init__(model, spec, speed_ms, p_ref)
         self.kind = spec.response
         try:
             # no irregularities given: vertical and alignment, those the model has inputs for
@@ -308,7 +321,7 @@ def make_term(model, spec: ObjectiveSpec, p_ref: np.ndarray, speed_ms: float | N
     """The term of a spec; ``moving``: parameter vectors varied in the design variables, to check
     that the PSD input patterns and lags do not depend on them."""
     if spec.quantity == "frf":
-        return FRFTerm(model, spec, speed_ms)
+        return FRFTerm(model, spec, speed_ms, p_ref)
     if speed_ms is None:
         speed_ms = spec.speed_kmh / 3.6
     term = PSDTerm(model, spec, speed_ms, p_ref)

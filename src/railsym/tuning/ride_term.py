@@ -68,7 +68,7 @@ class RideTerm:
         self.model, self.spec = model, spec
         self.band = spec.band_hz
         where = spec.where
-        self.psi, self.outputs = output_matrix(model, spec.outputs, where)
+        self.psi, self.outputs = output_matrix(model, spec.outputs, where, p_ref)
         self.speed = float(speed_ms if speed_ms is not None else spec.speed_kmh / 3.6)
         axes = tuple(model.input_axes)
         if not axes:
