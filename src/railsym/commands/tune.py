@@ -24,7 +24,7 @@ def register(subparsers, parents):
         "tune", parents=[parents["json"], parents["params"], parents["plot"]],
         help="tune absorber parameters on a problem file by IPOPT (exact gradients) or DE",
         description="Tune the design variables of a problem file (TOML: variables, tied parameters, FRF/PSD "
-                    "objective terms, scenarios, constraints; see docs/tuning.md) on MODEL. Built-in problems by "
+                    "or time-domain ride objective terms, scenarios, constraints; see docs/tuning.md) on MODEL. Built-in problems by "
                     "name: the paper's eq17 (two_body_12dof) and eq23, eq23_normalized, eq23_speeds (vehicle_28dof). "
                     "--params/--set replace the problem's parameter sets and set parameters last.")
     add_model_argument(p)

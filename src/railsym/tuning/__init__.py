@@ -2,7 +2,9 @@
 
 A tuning problem is data (:class:`Problem`, a TOML file, see ``docs/tuning.md``): design
 variables with bounds, tied parameters (expressions), objective terms (FRF or PSD of named
-outputs, peak or rms over a band, weighted or normalised by the design without absorber),
+outputs, peak or rms over a band, weighted or normalised by the design without absorber; or
+``ride``: the seed-mean rms of simulated accelerations over seeded tracks, nonlinear models
+too, :mod:`.ride_term`),
 scenarios aggregated by max or sum (robust tuning), and constraints (static deflection, rms
 stroke, stability margin, expressions). :class:`BoundProblem` binds it to a model;
 :func:`tune` optimises it::
@@ -18,13 +20,14 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .objectives import FRFTerm, PSDTerm
+from .ride_term import RideTerm
 from .problem import Problem, Variable, builtin_problem_names, problem_path
 from .result import ConstraintResult, TuneResult
 from .setup import BoundProblem, Design
 from .solvers import (IPOPT_STATUS_OK, gradient_check, stderr_progress, tune_de, tune_ipopt,
                       tune_ipopt_multistart)
 
-__all__ = ["Problem", "Variable", "BoundProblem", "Design", "TuneResult", "ConstraintResult", "FRFTerm", "PSDTerm",
+__all__ = ["Problem", "Variable", "BoundProblem", "Design", "TuneResult", "ConstraintResult", "FRFTerm", "PSDTerm", "RideTerm",
            "tune", "bind", "tune_ipopt", "tune_ipopt_multistart", "tune_de", "gradient_check",
            "builtin_problem_names", "problem_path", "IPOPT_STATUS_OK", "METHODS"]
 
