@@ -11,27 +11,49 @@ import numpy as np  # noqa: E402
 from .comfort import frequency_weighting  # noqa: E402
 
 
+def label_outer_grid(axes, n: int, xlabel: str | None = None, **label_kw) -> None:
+    """For a grid of panels that share their x axis (``plt.subplots(..., sharex=True)``, which
+    draws x tick labels on the bottom row only): turn off the panels after the first ``n`` and
+    give x tick labels (and ``xlabel``) to the lowest used panel of each column instead.
+
+    Tick labels are most of a figure's drawing cost (``tight_layout`` and ``savefig`` each lay
+    them out): one row of them instead of one per panel makes a 12-panel figure about twice as
+    fast to write, and the panels are easier to compare."""
+    rows, cols = axes.shape
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    for c in range(cols):
+        used = [r for r in range(rows) if r * cols + c < n]
+        if used:
+            ax = axes[used[-1], c]
+            ax.xaxis.set_tick_params(which="both", labelbottom=True)
+            if xlabel is not None:
+                ax.set_xlabel(xlabel, **label_kw)
+
+
 def plot_mode_shapes(mode_list, dofs, path, title="mode shapes", max_modes=12, labels=None):
-    """Bar chart of each mode's real shape over the DOFs (the paper's Fig. 2 / Fig. 5 in data form)."""
+    """Bar chart of each mode's real shape over the DOFs (the paper's Fig. 2 / Fig. 5 in data form).
+
+    The panels share both axes: the DOF names are written under the bottom panel of each column."""
     mode_list = mode_list[:max_modes]
     n = len(mode_list)
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False, sharex=True, sharey=True)
     labels = labels or [m.dominant for m in mode_list]
+    axes[0, 0].set_xticks(range(len(dofs)))  # shared: once for all panels
+    axes[0, 0].set_xticklabels(dofs)
+    axes[0, 0].set_ylim(-1.1, 1.1)
     for i, (ax, m, label) in enumerate(zip(axes.flat, mode_list, labels)):
         colors = ["C3" if d == m.dominant else "C0" for d in dofs]
         ax.bar(range(len(dofs)), m.shape, color=colors)
-        ax.set_xticks(range(len(dofs)))
-        ax.set_xticklabels(dofs, rotation=70, fontsize=7)
+        ax.tick_params(axis="x", labelrotation=70, labelsize=7)
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_ylim(-1.1, 1.1)
         if i % cols == 0:
             ax.set_ylabel("shape, largest = 1 (–)", fontsize=8)
         ax.set_title(f"{label}: {m.f_damped_hz:.2f} Hz (undamped {m.f_undamped_hz:.2f}), ζ={m.zeta:.3f}",
                      fontsize=8)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
+    label_outer_grid(axes, n)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -633,15 +633,22 @@ def plot_psd_panels(results: Sequence[PSDResult], labels: Sequence[str], path, o
     ``fmax_hz``: upper end of the frequency axis (default the whole computed grid); ``xscale``:
     ``"linear"`` or ``"log"`` frequency axis (the PSD axis stays linear).
     """
-    from .figures import plt
+    from .figures import label_outer_grid, plt
 
     outputs = list(outputs) if outputs is not None else list(results[0].outputs)
     styles = list(styles) if styles is not None else ["--", "-", ":", "-."]
     n = len(outputs)
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.0 * rows), squeeze=False)
+    # one frequency axis for all panels: its tick labels under the bottom panel of each column
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.0 * rows), squeeze=False, sharex=True)
     letters = "abcdefghijklmnopqrstuvwxyz"
+    f_all = np.concatenate([np.asarray(r.frequency_hz, dtype=float) for r in results])
+    if xscale == "log":
+        axes[0, 0].set_xscale("log")
+        axes[0, 0].set_xlim(f_all[f_all > 0].min(), fmax_hz or f_all.max())
+    else:
+        axes[0, 0].set_xlim(0, fmax_hz or f_all.max())
     for i, (ax, name) in enumerate(zip(axes.flat, outputs)):
         for j, (res, lab) in enumerate(zip(results, labels)):
             if name not in res.outputs:
@@ -651,18 +658,10 @@ def plot_psd_panels(results: Sequence[PSDResult], labels: Sequence[str], path, o
         unit = res0.output_units[res0.index(name)] if name in res0.outputs else ""
         dof = name.rsplit(".", 1)[-1]
         ax.set_title(f"({letters[i]}) {name} ({_DOF_LABEL.get(dof, dof)})", fontsize=9)
-        ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel(f"PSD {unit}", fontsize=8)
-        f_all = np.concatenate([np.asarray(r.frequency_hz, dtype=float) for r in results])
-        if xscale == "log":
-            ax.set_xscale("log")
-            ax.set_xlim(f_all[f_all > 0].min(), fmax_hz or f_all.max())
-        else:
-            ax.set_xlim(0, fmax_hz or f_all.max())
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
+    label_outer_grid(axes, n, "frequency (Hz)")
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()

@@ -207,21 +207,22 @@ def plot_fig3(cases: dict[str, PatternFRF], path, title="Acceleration FRF of the
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..figures import label_outer_grid
+
     dofs = list(cases["without"].frf)
-    fig, axes = plt.subplots(3, 2, figsize=(10, 9.5), squeeze=False)
+    # one frequency axis for all panels: its tick labels under the bottom panel of each column
+    fig, axes = plt.subplots(3, 2, figsize=(10, 9.5), squeeze=False, sharex=True)
+    axes[0, 0].set_xlim(cases["without"].frequency_hz[0], cases["without"].frequency_hz[-1])
     for ax, d in zip(axes.flat, dofs):
         for key, _, _, label, ls, color in CASES:
             r = cases[key]
             ax.plot(r.frequency_hz, np.abs(r.frf[d]), ls=ls, color=color, lw=1.3, label=label)
         ax.set_title(f"({'abcdef'[dofs.index(d)]}) {LABELS[d.split('.')[1]]} ({d})", fontsize=9)
-        ax.set_xlabel("frequency (Hz)", fontsize=8)
         ax.set_ylabel(f"|H| {units_for(d)}", fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.set_xlim(cases["without"].frequency_hz[0], cases["without"].frequency_hz[-1])
         ax.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)
-    for ax in list(axes.flat)[len(dofs):]:
-        ax.axis("off")
+    label_outer_grid(axes, len(dofs), "frequency (Hz)", fontsize=8)
     fig.suptitle(title + (" — ground damping input included" if cases["without"].ground_damping else ""), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
