@@ -34,8 +34,9 @@ CONFIGS = {"without DVA": ("vehicle_23dof", ("paper_table_a2",), ()),
            "DVA, HSLDS mounts": ("vehicle_28dof_hslds", ("paper_table2_hslds",), ())}
 SPEEDS_KMH = (200.0, 250.0, 300.0, 350.0)
 N_SEEDS, DURATION_S = 16, 20.0
-#: ``reproduce --quick``: one speed, 3 realisations of 8 s after a 6-s run-in.
-QUICK = {"speeds": (350.0,), "n": 3, "duration": 8.0, "settle": 6.0}
+#: ``reproduce --quick``: one speed, 3 realisations of 6 s (one EN 12299 5-s block and more) after
+#: a 3-s run-in: a smoke test of the pipeline (the test suite's), not numbers to quote.
+QUICK = {"speeds": (350.0,), "n": 3, "duration": 6.0, "settle": 3.0}
 SPECTRUM = "german_low"
 #: The paper's points and railsym's measuring points (floor height, EN 12299 positions).
 POINTS = ("middle", "bogie2")

@@ -31,15 +31,20 @@ def _peaks(design_block) -> dict:
     return {o["output"]: o["value"] for terms in design_block["norms"].values() for term in terms for o in term}
 
 
+#: ``reproduce --quick`` (the test suite's smoke test of the report): IPOPT's iteration limit. Both
+#: problems already pass the paper's GA objective by then (eq17 111 938 vs 116 611, eq23 0.0629 vs 0.0682).
+QUICK_MAXITER = 20
+
+
 def run(problem: str = "eq17", method: str = "ipopt", quick: bool = False, plot_path=None, **kw) -> dict:
     """Tune one of the paper's problems; the ``railsym tune`` JSON plus the paper's printed values.
 
-    ``quick``: at most 60 IPOPT iterations and no grid exchange (the report's reduced setting).
+    ``quick``: at most :data:`QUICK_MAXITER` IPOPT iterations and no grid exchange (the report's reduced setting).
     """
     model_name, hz_table, printed = PAPER_PROBLEMS[problem]
     bp = tuning.bind(problem, load_model(model_name), model_source=model_name)
     if quick:
-        kw = {"maxiter": 60, "exchange_rounds": 0, **kw}
+        kw = {"maxiter": QUICK_MAXITER, "exchange_rounds": 0, **kw}
     res = tuning.tune(None, method=method, bound=bp, **kw)
     d = summary(bp, res, tuning.gradient_check(bp))
     d["paper_printed_absorber_hz"] = dict(hz_table)
@@ -96,7 +101,7 @@ def section(ctx_or_out_dir) -> str:
                        + "\n\nPeak change against no absorber:\n\n"
                        + md_table(red, ["DOF", "IPOPT", "paper printed"])
                        + f"\n\n![{problem} tuning]({fig.name})")
-    note = " (reduced setting: at most 60 iterations, no grid exchange)" if quick else ""
+    note = f" (reduced setting: at most {QUICK_MAXITER} iterations, no grid exchange)" if quick else ""
     better = sum(float(r[3].rstrip(" %")) < 0 for r in rows)
     return f"""## Gradient tuning instead of the genetic algorithm (Eqs. 17 and 23)
 
