@@ -51,6 +51,7 @@ fs = 200 Hz its gain matches the analog weighting within 0.3 % from 0.5 to 40 Hz
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -200,8 +201,14 @@ def weighting_sos(name: str, fs: float) -> np.ndarray:
     sos : ndarray (n_sections, 6)
         For :func:`scipy.signal.sosfilt`.
     """
+    return _weighting_sos(name, _sample_rate(fs)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _weighting_sos(name: str, fs: float) -> np.ndarray:
+    """:func:`weighting_sos`, cached per (weighting, rate): an ensemble filters every record of
+    every seed and point with the same few sections (~7 ms each to design)."""
     w = _weighting(name)
-    fs = _sample_rate(fs)
     rows = []
     for b, a, fc in _sections(w):
         fc = min(fc, 0.2 * fs)

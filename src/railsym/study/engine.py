@@ -54,6 +54,8 @@ import uuid
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
+import numpy as np
+
 from .. import __version__
 from ..errors import ComputationError, InputError
 from .store import Store
@@ -84,6 +86,13 @@ def _finite(obj):
         return {str(k): _finite(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_finite(v) for v in obj]
+    if isinstance(obj, np.ndarray) and obj.dtype.kind in "biuf":
+        # whole arrays at once (a kept record is 10^5 numbers): Python numbers, non-finite to None
+        if obj.dtype.kind != "f" or np.isfinite(obj).all():
+            return obj.tolist()
+        out = obj.astype(object)
+        out[~np.isfinite(obj)] = None
+        return out.tolist()
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
         return _finite(obj.tolist())
     if isinstance(obj, float):
