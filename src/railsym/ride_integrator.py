@@ -597,17 +597,26 @@ class RideRMS:
     speed_ms, duration_s, settle_s, fs : m/s, s, s, Hz
     Cout : (n_out, n_dofs) rows mapping q̈ to the outputs (e.g. :func:`railsym.frf.point_output_matrix`)
     band_hz : (low, high), optional; power_weight : callable, optional
+    groups : sequence of (rows, band_hz, power_weight), optional
+        Per-output settings instead of ``band_hz`` / ``power_weight``: each output row listed in
+        exactly one group (several objective terms sharing one simulation, each with its own
+        band and weighting).
     shortest_wavelength_m, tol, substeps : step choice and check (:func:`integrate_track`)
     error_dofs : DOF ids the step is verified on (default: those the outputs read)
     """
 
     def __init__(self, model, p_ref, tracks, speed_ms: float, duration_s: float, Cout, *, settle_s: float = 2.0,
                  fs: float = 100.0, band_hz=None, power_weight=None, shortest_wavelength_m: float = 1.0,
-                 tol: float = 1e-3, substeps: int | None = None, error_dofs=None):
+                 tol: float = 1e-3, substeps: int | None = None, error_dofs=None, groups=None):
         import casadi as ca
 
         p_ref = np.asarray(p_ref, dtype=float)
         Cout = np.atleast_2d(np.asarray(Cout, dtype=float))
+        if groups is None:
+            groups = [(list(range(Cout.shape[0])), band_hz, power_weight)]
+        covered = sorted(r for rows, _, _ in groups for r in rows)
+        if covered != list(range(Cout.shape[0])):
+            raise InputError("groups: every output row must be in exactly one group")
         if not tracks:
             raise InputError("tracks: need at least one track")
         if Cout.shape[1] != len(model.dofs) or Cout.shape[0] == 0:
@@ -631,12 +640,15 @@ class RideRMS:
         n_blocks = int(round((settle_s + duration_s) * fs))
         keep = np.nonzero(np.arange(1, n_blocks + 1) / fs >= settle_s - 1e-12)[0]
         n_keep = keep.size
-        self.spectral = band_hz is not None or power_weight is not None
-        if self.spectral:
-            cos, sin, c = spectral_rms_weights(n_keep, fs, band_hz, power_weight)
+        spectral = []  # per group: its rows and (cos, sin, weights) DMs, or None for the plain rms
+        for rows, band, weight in groups:
+            if band is None and weight is None:
+                spectral.append((list(rows), None))
+                continue
+            cos, sin, c = spectral_rms_weights(n_keep, fs, band, weight)
             if c.size == 0:
-                raise InputError(f"band {band_hz}: no DFT bin of a {duration_s:g}-s record at {fs:g} Hz lies inside it")
-            Fc, Fs, cw = ca.DM(cos), ca.DM(sin), ca.DM(c)
+                raise InputError(f"band {band}: no DFT bin of a {duration_s:g}-s record at {fs:g} Hz lies inside it")
+            spectral.append((list(rows), (ca.DM(cos), ca.DM(sin), ca.DM(c))))
         p = ca.MX.sym("p", p_ref.size)
         fun = block_function(model, m)
         nx = fun.size1_in(0)
@@ -645,13 +657,20 @@ class RideRMS:
             t_half = np.arange(2 * m * n_blocks + 1) * (self.h / 2)
             W = sample_track_inputs(tr, model.input_axes, offsets, speed_ms, t_half)
             _, qdd = chain_blocks(fun, ca.DM.zeros(nx), ca.DM(_blocks(W, m, n_blocks)), p, self.h, symbolic=True)
-            a = ca.mtimes(ca.DM(Cout), qdd[:, keep.tolist()])  # (n_out, n_keep)
-            if self.spectral:
-                re, im = ca.mtimes(a, Fc), ca.mtimes(a, Fs)
-                rms_all.append(ca.sqrt(ca.mtimes(re * re + im * im, cw)))
-            else:
-                a = a - ca.repmat(ca.sum2(a) / n_keep, 1, n_keep)
-                rms_all.append(ca.sqrt(ca.sum2(a * a) / n_keep))
+            a_all = ca.mtimes(ca.DM(Cout), qdd[:, keep.tolist()])  # (n_out, n_keep)
+            rms = [None] * Cout.shape[0]
+            for rows, mats in spectral:
+                a = a_all[rows, :]
+                if mats is not None:
+                    Fc, Fs, cw = mats
+                    re, im = ca.mtimes(a, Fc), ca.mtimes(a, Fs)
+                    r = ca.sqrt(ca.mtimes(re * re + im * im, cw))
+                else:
+                    a = a - ca.repmat(ca.sum2(a) / n_keep, 1, n_keep)
+                    r = ca.sqrt(ca.sum2(a * a) / n_keep)
+                for j, row in enumerate(rows):
+                    rms[row] = r[j]
+            rms_all.append(ca.vertcat(*rms))
         #: p -> (n_runs, n_out) rms (m/s², or weighted m/s²)
         self.function = ca.Function("ride_rms", [p], [ca.horzcat(*rms_all).T])
         self.n_runs, self.n_out = len(self.tracks), Cout.shape[0]

@@ -296,3 +296,28 @@ def test_the_documented_hslds_ride_problem_binds_and_its_gradient_matches_centra
     assert [e.term.outputs for e in bp.entries[0]] == [("middle:z", "bogie2:z"), ("middle:y", "bogie2:y")]
     g = tuning.gradient_check(bp, h=1e-5)
     assert g["objective_rel_err"] < 1e-5
+
+
+def test_terms_with_the_same_runs_share_one_simulation_and_keep_their_own_values(tmp_path):
+    model_file, single = _files(tmp_path)
+    second = """
+[[objective]]
+quantity = "ride"
+outputs = ["car:0,0,0.3:z", "car.pitch"]
+weighting = "Wb"
+spectrum = "german_low"
+speed_kmh = 180.0
+"""
+    (tmp_path / "two.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE) + second + RIDE + "\n")
+    (tmp_path / "second.toml").write_text(PROBLEM.split("[[objective]]")[0] + second + RIDE + "\n")
+    (tmp_path / "apart.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE) + second
+                                         + RIDE.replace("[0, 1]", "[0, 2]") + "\n")
+    both = tuning.bind(str(tmp_path / "two.toml"), model_file)
+    a, b = (e.term for e in both.entries[0])
+    assert a.runs is b.runs and a.rows == [0] and b.rows == [1, 2]
+    apart = tuning.bind(str(tmp_path / "apart.toml"), model_file)  # the second term on seeds 0, 2
+    assert apart.entries[0][0].term.runs is not apart.entries[0][1].term.runs
+    x = both.x_start()
+    alone = [tuning.bind(f, model_file) for f in (single, str(tmp_path / "second.toml"))]
+    assert float(both.objective(x)) == pytest.approx(sum(float(p.objective(x)) for p in alone), rel=1e-12)
+    assert tuning.gradient_check(both, h=1e-5)["objective_rel_err"] < 1e-5

@@ -23,7 +23,7 @@ from ..stability import with_speed
 from .direct import matrices_function
 from .objectives import group_terms, make_constraint, make_term
 from .problem import Expression, GridSpec, Problem
-from .ride_term import RideTerm
+from .ride_term import RideTerm, ride_terms
 
 __all__ = ["BoundProblem", "TermEntry", "Design"]
 
@@ -65,7 +65,7 @@ def _default_grid(kind: str, band) -> GridSpec:
 def _term_for(model, spec, p_ref, speed, moving=()):
     """The term object of an objective spec: a time-domain :class:`RideTerm` or a grid term."""
     if spec.quantity == "ride":
-        return RideTerm(model, spec, p_ref, speed, moving)
+        return RideTerm.from_spec(model, spec, p_ref, speed, moving)
     return make_term(model, spec, p_ref, speed, moving)
 
 
@@ -337,9 +337,13 @@ class BoundProblem:
             lo, hi = v.scaled_bounds
             x[j] = lo + 0.37 * (hi - lo)
             moving.append((v.name, self.params(x, scenario)))
+        specs = self.problem.objectives
+        ride = [i for i, spec in enumerate(specs) if spec.quantity == "ride"]
+        # ride terms with the same runs share their simulations (ride_terms)
+        rides = dict(zip(ride, ride_terms(self.model, [specs[i] for i in ride], p0, speed, moving)))
         out = []
-        for i, spec in enumerate(self.problem.objectives):
-            term = _term_for(self.model, spec, p0, speed, moving)
+        for i, spec in enumerate(specs):
+            term = rides[i] if i in rides else make_term(self.model, spec, p0, speed, moving)
             w = np.full(len(term.outputs), spec.weight)
             if spec.normalize == "without_absorber":
                 w = 1.0 / self._without_norms(spec, scenario, speed)
