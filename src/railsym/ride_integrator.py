@@ -206,22 +206,28 @@ def _compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
 
 
-def compiled_block(model, m: int, compile: bool = True):
+def compiled_block(model, m: int, compile: bool = True, derivatives: bool = False):
     """The block of :func:`block_function` as compiled C (``casadi.external``), cached on disk.
 
     The shared library is keyed by the SHA-256 of the generated C source, under
     ``$RAILSYM_CACHE/rk4``. Returns None when no C compiler is available or compilation fails
     (callers then use CasADi's VM), or when it is not cached and ``compile`` is False.
+    ``derivatives``: the library also holds the block's forward and reverse directional
+    derivatives (``fwd1_``/``adj1_`` + name, which ``casadi.external`` finds and uses), so that
+    AD through a chain of compiled blocks (:class:`RideRMS`) runs compiled code too.
     """
     import casadi as ca
 
-    mkey = (_model_key(model), m, str(cache_dir()))
+    mkey = (_model_key(model), m, str(cache_dir()), bool(derivatives))
     if mkey in _COMPILED:
         return _COMPILED[mkey]
     if mkey not in _SOURCES:
         fun = block_function(model, m)
         cg = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
         cg.add(fun)
+        if derivatives:
+            cg.add(fun.forward(1))
+            cg.add(fun.reverse(1))
         _SOURCES[mkey] = (fun.name(), cg.dump())
     name, src = _SOURCES[mkey]
     key = hashlib.sha256(src.encode()).hexdigest()[:20]
@@ -235,7 +241,10 @@ def compiled_block(model, m: int, compile: bool = True):
         tmp = Path(tempfile.mkdtemp(prefix=".rk4-", dir=folder))
         try:
             (tmp / "block.c").write_text(src)
-            res = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp / "block.so"), str(tmp / "block.c")],
+            # -O1 for the derivative library: 4x the code of the block, compiled in 30 s instead of
+            # 45 s (HSLDS vehicle), and as fast at run time (measured 27 vs 26 ms per gradient)
+            opt = "-O1" if derivatives else "-O2"
+            res = subprocess.run([cc, opt, "-shared", "-fPIC", "-o", str(tmp / "block.so"), str(tmp / "block.c")],
                                  capture_output=True, text=True)
             if res.returncode != 0:
                 return None
@@ -607,7 +616,8 @@ class RideRMS:
 
     def __init__(self, model, p_ref, tracks, speed_ms: float, duration_s: float, Cout, *, settle_s: float = 2.0,
                  fs: float = 100.0, band_hz=None, power_weight=None, shortest_wavelength_m: float = 1.0,
-                 tol: float = 1e-3, substeps: int | None = None, error_dofs=None, groups=None):
+                 tol: float = 1e-3, substeps: int | None = None, error_dofs=None, groups=None,
+                 backend: str = "auto"):
         import casadi as ca
 
         p_ref = np.asarray(p_ref, dtype=float)
@@ -650,7 +660,7 @@ class RideRMS:
                 raise InputError(f"band {band}: no DFT bin of a {duration_s:g}-s record at {fs:g} Hz lies inside it")
             spectral.append((list(rows), (ca.DM(cos), ca.DM(sin), ca.DM(c))))
         p = ca.MX.sym("p", p_ref.size)
-        fun = block_function(model, m)
+        fun = self._block(model, m, len(self.tracks) * n_blocks * m, backend)
         nx = fun.size1_in(0)
         rms_all = []
         for tr in self.tracks:
@@ -674,6 +684,21 @@ class RideRMS:
         #: p -> (n_runs, n_out) rms (m/s², or weighted m/s²)
         self.function = ca.Function("ride_rms", [p], [ca.horzcat(*rms_all).T])
         self.n_runs, self.n_out = len(self.tracks), Cout.shape[0]
+
+    def _block(self, model, m: int, steps: int, backend: str):
+        """The block the chain calls: compiled C with its derivatives (backend "c", or "auto" when
+        it is cached or one evaluation takes at least COMPILE_MIN_STEPS / 10 steps: an optimiser
+        evaluates many times), else CasADi's VM. ``self.backend`` says which."""
+        if backend == "auto":
+            backend = os.environ.get("RAILSYM_RK4_BACKEND", "auto") or "auto"
+        if backend not in ("auto", "c", "vm"):
+            raise InputError(f"backend {backend!r}: one of auto, c, vm (argument or $RAILSYM_RK4_BACKEND)")
+        fun = None
+        if backend != "vm":
+            fun = compiled_block(model, m, compile=backend == "c" or steps >= COMPILE_MIN_STEPS // 10,
+                                 derivatives=True)
+        self.backend = "casadi-vm" if fun is None else "casadi-c"
+        return block_function(model, m) if fun is None else fun
 
     def casadi(self, p):
         """(n_runs, n_out) rms as a CasADi expression of ``p`` (MX or SX of size n_p)."""

@@ -321,3 +321,29 @@ speed_kmh = 180.0
     alone = [tuning.bind(f, model_file) for f in (single, str(tmp_path / "second.toml"))]
     assert float(both.objective(x)) == pytest.approx(sum(float(p.objective(x)) for p in alone), rel=1e-12)
     assert tuning.gradient_check(both, h=1e-5)["objective_rel_err"] < 1e-5
+
+
+def test_compiled_block_with_its_derivatives_gives_the_vm_value_and_gradient(tmp_path):
+    """The C library of the block with fwd1_/adj1_ (casadi.external finds them) against CasADi's VM."""
+    import shutil
+
+    import casadi as ca
+
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    model_file, _ = _files(tmp_path, kv=2.0e5, ph=1.0e6)
+    model = load_model(model_file)
+    p = with_speed(model, resolve_parameters(model).vector(), 50.0)
+    track = synthesize_track(50.0 * 5.0 + 30.0, "german_low", 1)
+    Cout = np.eye(3)[[0, 2]]
+    runs = {b: RideRMS(model, p, [track], 50.0, 3.0, Cout, settle_s=2.0, fs=100.0, substeps=4, backend=b)
+            for b in ("c", "vm")}
+    assert runs["c"].backend == "casadi-c" and runs["vm"].backend == "casadi-vm"
+    P = ca.MX.sym("p", p.size)
+    out = {}
+    for b, r in runs.items():
+        J = ca.sum2(ca.sum1(r.casadi(P)))
+        out[b] = [np.array(v) for v in ca.Function("F", [P], [J, ca.gradient(J, P)])(p)]
+    np.testing.assert_allclose(out["c"][0], out["vm"][0], rtol=1e-12)
+    np.testing.assert_allclose(out["c"][1], out["vm"][1], rtol=1e-9, atol=1e-12 * np.abs(out["vm"][1]).max())
+    assert np.abs(out["vm"][1]).max() > 0
