@@ -16,6 +16,10 @@ import sympy as sp
 from railsym.derive import paper_check as pc
 from tests.conftest import run_cli
 
+#: One xdist worker derives the 28-DOF model for Appendix B once (derive.paper_check caches it in the
+#: process) for this module and for test_cli.py's check-paper and reproduce tests (``--dist loadgroup``).
+pytestmark = pytest.mark.xdist_group("appendix_b_derivation")
+
 STATUSES = {"match", "paper-error", "ocr-unreadable", "convention"}
 PRINTED_ROWS = ["ws1.y", "ws1.yaw", "frame1.y", "frame1.z", "frame1.roll", "frame1.pitch", "frame1.yaw",
                 "car.y", "car.z", "car.roll", "car.pitch", "car.yaw",

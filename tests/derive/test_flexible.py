@@ -112,7 +112,7 @@ def test_derive_beam_roots_are_normalised_and_orthogonal_to_the_rigid_body_at_30
     """derive/flexible.py's roots (β_n, σ_n), n = 1..6: ∫₀¹ φ_n² = 1 and ∫ φ_n = ∫ (ξ − ½) φ_n = 0 to
     1e-20 (mpmath quadrature at 30 digits; this check ran at every import of derive.flexible
     before), and the first three β_n are the textbook ones."""
-    from derive.flexible import MAX_BEAM_MODES, beam_beta, beam_integrals
+    from railsym.derive.flexible import MAX_BEAM_MODES, beam_beta, beam_integrals
 
     ints = beam_integrals()
     assert len(ints) == MAX_BEAM_MODES

@@ -233,6 +233,7 @@ def bushing_model(tmp_path_factory):
     return load_model(path)
 
 
+@pytest.mark.xdist_group("bushing_model")  # one worker builds the module's bushing model (~4 s of sympy)
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_bushing_stiffness_is_the_rotated_matrix_assembled_between_the_two_points(bushing_model, seed):
@@ -256,6 +257,7 @@ def test_bushing_stiffness_is_the_rotated_matrix_assembled_between_the_two_point
     assert bushing_model.value_problems(p) == []
 
 
+@pytest.mark.xdist_group("bushing_model")
 def test_bushing_with_an_indefinite_matrix_is_refused_at_load(bushing_model):
     v = {n: 0.0 for n in BUSHING_NAMES}
     v.update(k00=1.0, k01=2.0, k11=1.0)  # eigenvalues 3 and -1

@@ -46,6 +46,7 @@ def test_matrices_and_design_json(capsys):
     assert code == 0 and {"designed_absorber_hz", "parameters", "current_absorber_hz"} <= set(d)
 
 
+@pytest.mark.xdist_group("appendix_b_derivation")  # shares the 28-DOF derivation (test_appendix_b_check.py)
 def test_check_paper_classifies_every_equation(capsys):
     code, out, _ = run_cli(["check-paper", "--json"], capsys)
     items = json.loads(out)["items"]
@@ -127,6 +128,7 @@ def _check_report(tmp_path, out):
     assert figures and all(p.endswith(".png") and Path(p).is_file() for p in figures)
 
 
+@pytest.mark.xdist_group("appendix_b_derivation")  # shares the 28-DOF derivation (test_appendix_b_check.py)
 def test_reproduce_quick_writes_every_section_and_figure(tmp_path, capsys):
     code, out, err = run_cli(["reproduce", "--quick", "--out", str(tmp_path / "rep"), "--json"], capsys)
     assert code == 0, err
