@@ -13,6 +13,7 @@ the tool versions.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from dataclasses import dataclass
@@ -152,15 +153,22 @@ def _flexible_description(d) -> dict:
     return {"flexible": flex} if flex else {}
 
 
-def render_model(model: SymbolicModel, railsym_version: str, source_label: str) -> dict[str, str]:
-    """Render the generated files of one model: {file name: text}."""
-    env = jinja2.Environment(
+@functools.cache
+def _environment() -> jinja2.Environment:
+    """One Jinja2 environment per process: it keeps the compiled templates (compiling the two
+    took ~0.12 s, more than rendering a small model) and reloads a template whose file changed."""
+    return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
         undefined=jinja2.StrictUndefined,
     )
+
+
+def render_model(model: SymbolicModel, railsym_version: str, source_label: str) -> dict[str, str]:
+    """Render the generated files of one model: {file name: text}."""
+    env = _environment()
     versions = tool_versions(railsym_version)
     ihash = input_hash(model.definition.source)
     full = hashlib.sha256((ihash + json.dumps(versions, sort_keys=True)).encode()).hexdigest()
