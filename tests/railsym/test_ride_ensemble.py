@@ -100,7 +100,7 @@ def test_equivalent_linearisation_is_k_ez_plus_3_p_kv_sigma2_and_a_fixed_point()
 
 def test_hslds_vehicle_at_paper_track_amplitude_matches_an_independent_solve_ivp():
     """vehicle_28dof_hslds at 350 km/h on the full-amplitude German low track: simulate_ride
-    against DOP853 (rtol 1e-9) on q̈ = M⁻¹(−C q̇ − K q + Bu u + Bv u̇ − Gᵀ(F(Gq) − k_ez G q)),
+    against DOP853 (rtol 1e-7) on q̈ = M⁻¹(−C q̇ − K q + Bu u + Bv u̇ − Gᵀ(F(Gq) − k_ez G q)),
     F(Δ) = k_ez Δ + p k_v Δ³ (Eq. 28), written here from the matrices and the parameter values."""
     model = load_model("vehicle_28dof_hslds")
     p = resolve_parameters(model).vector()
@@ -136,7 +136,9 @@ def test_hslds_vehicle_at_paper_track_amplitude_matches_an_independent_solve_ivp
         return np.concatenate([qd, Minv @ f])
 
     t_out = rec.t
-    sol = solve_ivp(rhs, (0.0, t_out[-1]), np.zeros(2 * n), method="DOP853", t_eval=t_out, rtol=1e-9, atol=1e-12)
+    # rtol 1e-7 (3.5x faster than 1e-9): the measured err below is 1.810e-5 with either, i.e. it is
+    # railsym's error, and the reference's own is far below the 1e-3 asserted
+    sol = solve_ivp(rhs, (0.0, t_out[-1]), np.zeros(2 * n), method="DOP853", t_eval=t_out, rtol=1e-7, atol=1e-10)
     assert sol.success
     qdd = np.array([rhs(t, x)[n:] for t, x in zip(sol.t, sol.y.T)])
     # working amplitude: the cubic force is a sizeable part of the mount force
