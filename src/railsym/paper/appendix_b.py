@@ -21,6 +21,7 @@ code with the paper's Table A2 + Table 2b parameters (``paper_table2``):
 
 from __future__ import annotations
 
+import copy
 from functools import lru_cache
 from pathlib import Path
 
@@ -207,8 +208,16 @@ def _dva_gravity(values: dict) -> dict:
 def appendix_b_items(numeric: bool = True) -> list[dict]:
     """check-paper items for Appendix B, with the numeric stability evidence added to each
     printed K/C term that is a paper-error (keys ``stability`` {km/h: max Re λ} and the
-    ``unstable`` evidence tag)."""
+    ``unstable`` evidence tag).
 
+    The items depend on the shipped files only: computed once per process (~1.5 s of
+    eigenvalue problems and symbolic checks with the derivation cached) and returned as a copy,
+    so ``check-paper`` and the report section in one process share them."""
+    return copy.deepcopy(_appendix_b_items(bool(numeric)))
+
+
+@lru_cache(maxsize=2)
+def _appendix_b_items(numeric: bool) -> list[dict]:
     items = symbolic(with_probes=numeric)
     if not numeric:
         return items
