@@ -27,6 +27,8 @@ stability evidence is added by ``railsym.paper.appendix_b``.
 
 from __future__ import annotations
 
+import copy
+import functools
 import tomllib
 from itertools import product
 from pathlib import Path
@@ -180,7 +182,13 @@ def check_appendix_c(model: SymbolicModel, data: dict) -> list[dict]:
 
 
 def symbolic_items() -> list[dict]:
-    """check-paper items for Eqs. (1)-(12) and Appendix C."""
+    """check-paper items for Eqs. (1)-(12) and Appendix C. Derived and checked once per process
+    (they depend on the shipped files only); each call returns a copy."""
+    return copy.deepcopy(_symbolic_items())
+
+
+@functools.cache
+def _symbolic_items() -> list[dict]:
     model = derive(load_model_file(MODEL_DIR / "two_body_12dof.toml"))
     return check_equations(model, _load("sect2_equations.toml")) + check_appendix_c(model, _load("appendix_c.toml"))
 
