@@ -196,7 +196,10 @@ def block_function(model, m: int):
         k4 = rhs(x + h * k3, u1, P)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     xdot = rhs(x, U[:, 2 * m], P)
-    fun = ca.Function(f"{model.name}_rk4_m{m}", [X, ca.vec(U), P, h], [x, xdot[nx // 2:]],
+    # dense outputs: a DOF with a structurally zero acceleration (a free rotation nothing couples
+    # to) would otherwise drop out of the output's nonzeros, and the evaluation buffers of
+    # _chain_numeric, which lay out n values per block, would read the rows shifted
+    fun = ca.Function(f"{model.name}_rk4_m{m}", [X, ca.vec(U), P, h], [ca.densify(x), ca.densify(xdot[nx // 2:])],
                       ["x0", "u", "p", "h"], ["xf", "qdd"], {"cse": True})
     _BLOCKS[key] = fun
     return fun

@@ -152,3 +152,64 @@ def test_docs_integrators_examples_run():
     assert len(blocks) == 2
     for b in blocks:
         exec(compile(b, "docs/integrators.md", "exec"), {})
+
+
+# A lateral model whose absorber roll nothing couples to (its one mount acts at the absorber's
+# CoG): that DOF's acceleration is structurally zero, which once shifted every block's
+# acceleration rows in the numeric chain (RK4 rated this car 1.81 against CVODES' 2.00).
+FREE_ROLL = """
+[model]
+name = "free_roll"
+speed = "V"
+[parameters]
+mc = {}
+Ic = {}
+md = {}
+Id = {}
+k1 = {}
+c1 = {}
+k2 = {}
+c2 = {}
+V = {}
+[[body]]
+name = "car"
+mass = "mc"
+inertia = ["Ic", "Ic", "Ic"]
+dofs = ["y", "roll"]
+[[body]]
+name = "dva"
+mass = "md"
+inertia = ["Id", "Id", "Id"]
+dofs = ["y", "roll"]
+[[element]]
+name = "lat"
+mirror = ["y"]
+a = { body = "car", point = [0, 1.0, 0.5] }
+b = { body = "ground", point = [0, 1.0, 0.5], input = "rail", axes = ["y", "z"] }
+k = [0, "k1", "k1"]
+c = [0, "c1", "c1"]
+[[element]]
+name = "mount"
+a = { body = "dva", point = [0, 0, 0] }
+b = { body = "car", point = [0, 0, 0.6] }
+k = [0, "k2", 0]
+c = [0, "c2", 0]
+"""
+
+
+def test_a_dof_with_structurally_zero_acceleration_keeps_rk4_equal_to_cvodes(tmp_path):
+    f = tmp_path / "free_roll.toml"
+    f.write_text(FREE_ROLL)
+    model = load_model(str(f))
+    vals = {"mc": 3e4, "Ic": 5e4, "md": 2e3, "Id": 200.0, "k1": 1e6, "c1": 3e4, "k2": 2e5, "c2": 4e3, "V": 50.0}
+    p = np.array([vals[n] for n in model.parameters])
+    track = synthesize_track(50.0 * 8.0 + 40.0, "german_low", 0)
+    kw = dict(fs=100.0, settle_s=2.0, track=track, check_stability=False)
+    rk4 = simulate_ride(model, p, 180.0, 6.0, integrator="rk4", **kw)  # 800 blocks: chunks of 512, 256, 32
+    ref = simulate_ride(model, p, 180.0, 6.0, integrator="cvodes", rtol=1e-9, atol=1e-12, **kw)
+    roll = model.dofs.index("dva.roll")
+    assert np.all(rk4.qdd[:, roll] == 0.0)
+    others = [i for i in range(len(model.dofs)) if i != roll]
+    err = np.abs(rk4.qdd[:, others] - ref.qdd[:, others]).max(axis=0) / np.abs(ref.qdd[:, others]).max(axis=0)
+    assert err.max() < 1e-4
+    assert rk4.error_estimate < 1e-4
