@@ -175,10 +175,13 @@ class PSDResult:
         return self.psd[..., self.index(output), :]
 
     def peaks(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Output -> (largest PSD value on the grid, its frequency in Hz), each of shape (...)."""
+        """Output -> (largest PSD value on the grid, its frequency in Hz), each of shape (...).
+
+        An output whose PSD is zero everywhere (no input reaches it) has no peak: its frequency
+        is NaN (``None`` in :meth:`as_dict`), not the first grid point."""
         k = np.argmax(self.psd, axis=-1)
         val = np.take_along_axis(self.psd, k[..., None], axis=-1)[..., 0]
-        f = self.frequency_hz[k]
+        f = np.where(val > 0, self.frequency_hz[k], np.nan)
         return {name: (val[..., i], f[..., i]) for i, name in enumerate(self.outputs)}
 
     def rms(self, fmin_hz: float | None = None, fmax_hz: float | None = None) -> np.ndarray:
@@ -218,7 +221,8 @@ class PSDResult:
         return {
             "frequency_hz": self.frequency_hz.tolist(),
             "psd": {name: self.psd[i].tolist() for i, name in enumerate(self.outputs)},
-            "peaks": {name: {"value": float(v), "f_hz": float(f)} for name, (v, f) in peaks.items()},
+            "peaks": {name: {"value": float(v), "f_hz": None if np.isnan(f) else float(f)}
+                      for name, (v, f) in peaks.items()},
             "units": dict(zip(self.outputs, self.output_units)),
         }
 

@@ -450,3 +450,24 @@ def test_ride_expectation_of_a_model_with_a_free_mode_is_that_of_the_model_witho
     for k in ("sperling_vertical", "a_w_z", "vdv_z"):
         assert math.isfinite(b["points"]["centre"][k])
         assert b["points"]["centre"][k] == pytest.approx(a["points"]["centre"][k], rel=1e-9)
+
+
+def test_an_output_no_input_reaches_has_a_zero_psd_and_no_peak_frequency(tmp_path, capsys):
+    """The absorber's roll of a model where nothing couples to it: PSD 0, peak f_hz null (not the
+    first grid frequency), and the text table says "—"."""
+    from tests.railsym.test_ride_integrator import FREE_ROLL
+
+    f = tmp_path / "free_roll.toml"
+    f.write_text(FREE_ROLL)
+    (tmp_path / "p.toml").write_text('[parameter_set]\nname = "p"\n[values]\nmc = 3e4\nIc = 5e4\nmd = 2e3\n'
+                                     'Id = 200.0\nk1 = 1e6\nc1 = 3e4\nk2 = 2e5\nc2 = 4e3\nV = 50.0\n')
+    argv = ["psd", str(f), "--params", str(tmp_path / "p.toml"), "--speed", "180", "--output", "dva.roll",
+            "--output", "car.y"]
+    code, out, err = run_cli(argv + ["--json"], capsys)
+    assert code == 0, err
+    peaks = json.loads(out)["peaks"]
+    assert peaks["dva.roll"] == {"value": 0.0, "f_hz": None}
+    assert peaks["car.y"]["value"] > 0 and peaks["car.y"]["f_hz"] > 0.1
+    code, out, err = run_cli(argv, capsys)
+    assert code == 0, err
+    assert any(line.startswith("dva.roll") and "—" in line for line in out.splitlines())

@@ -23,8 +23,9 @@ def model_and_parameters(args, bodies=None) -> tuple[Model, ParameterValues]:
 
 
 def table(rows: list[list], header: list[str]) -> str:
-    """A plain fixed-width text table."""
-    cells = [header] + [[c if isinstance(c, str) else f"{c:.4g}" for c in r] for r in rows]
+    """A plain fixed-width text table; None (a value that does not exist, e.g. the peak of a
+    zero PSD) prints as "—"."""
+    cells = [header] + [[c if isinstance(c, str) else "—" if c is None else f"{c:.4g}" for c in r] for r in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
