@@ -326,3 +326,11 @@ def test_summary_as_xarray_dataset_over_the_axes(serial_ride):
     row = s.rows[0]
     q = "sperling/middle/vertical"
     assert float(ds[q].sel(speed_kmh=200.0, design="paper_table_a2")) == row["values"][q]["mean"]
+
+
+def test_a_sweep_whose_every_task_fails_exits_2_with_the_first_error(tmp_path, capsys):
+    # every speed above vehicle_28dof's linear critical speed: each PSD task is refused (InputError)
+    spec = _write(tmp_path, PSD_STUDY.replace("[200, 250, 300]", "[1500, 1600]"))
+    code, out, err = run_cli(["sweep", str(spec), "--scheduler", "none", "--quiet"], capsys)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and "every task" in err and "unstable" in err

@@ -8,7 +8,8 @@ file per task in the study's store); a rerun skips the finished tasks. JSON keys
 DESIGN.md): ``tasks`` {``done``, ``failed``, ``skipped``}, ``store``, ``summary`` (rows over the
 sweep axes: mean, ci95, min, max, n per quantity); also ``study``, ``analysis``, ``axes``,
 ``executed``, ``failures`` [{``point``, ``error``}], ``scheduler``, ``dashboard``, ``wall_s``.
-Tasks that fail for a reason in their inputs are counted and listed; the exit status stays 0.
+Tasks that fail for a reason in their inputs are counted and listed; the exit status stays 0,
+unless every task failed: then exit 2 (all refused for their inputs) or 1, with the first error.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import logging
 import sys
 
 from ..cli import CommandResult
-from ..errors import InputError
+from ..errors import ComputationError, InputError
 from ..study import summary as sm
 from ..study.sweep import read_study, run_study
 from ._common import count_at_least, finite_number
@@ -63,6 +64,15 @@ def run(args):
     summ = sm.summarize(res)
     example = next((o.result for o in res.run.outcomes if o.success), None)
     failures = [{"point": pt, "error": o.error} for pt, o in res.records() if not o.success]
+    counts = res.run.counts()
+    if failures and not (counts["done"] or counts["skipped"]):
+        # nothing to summarise: a failure of the study, not of some of its points (exit 2 when every
+        # task was refused for its inputs, else 1); the records stay in the store
+        first = failures[0]
+        kind, _, why = first["error"].partition(": ")
+        err = InputError if all(f["error"].startswith("InputError: ") for f in failures) else ComputationError
+        raise err(f"every task of study {study.name!r} failed ({len(failures)}); the first, at {first['point']}: "
+                  f"{' '.join((why or kind).split())} (records in {res.run.store})")
     data = {"study": study.name, "analysis": study.analysis, "model": study.model, "axes": study.axes,
             "tasks": res.run.counts(), "executed": res.run.executed, "store": res.run.store,
             "summary": summ.as_dict(), "failures": failures, "scheduler": res.run.scheduler,
