@@ -101,6 +101,32 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _redeliver_swallowed_signals(hook):
+    """A ``sys.unraisablehook`` for the time a command runs. Python raises KeyboardInterrupt (and
+    the SIGTERM handler's Terminated) wherever the main thread is; when that is a finalizer or a
+    weakref callback (matplotlib closing a figure runs many), the exception is printed as
+    "Exception ignored in ..." and dropped, and the command would run on to the end. The signal
+    is sent again instead, 20 ms later from another thread, so that the main thread handles it after
+    this hook has returned, in ordinary code: exit 130/143, nothing written. (Raising it here would
+    only be dropped again.)"""
+    import threading
+
+    def again(sig):
+        timer = threading.Timer(0.02, os.kill, (os.getpid(), sig))
+        timer.daemon = True
+        timer.start()
+
+    def unraisable(info):
+        if info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+            again(signal.SIGINT)
+        elif info.exc_type is not None and issubclass(info.exc_type, Terminated):
+            again(signal.SIGTERM)
+        else:
+            hook(info)
+
+    return unraisable
+
+
 def first_non_finite(data: Any, key: str = "") -> str | None:
     """The key path of the first NaN or inf in ``data`` (dicts, lists, numbers, arrays), or None."""
     import numpy as np
@@ -203,10 +229,14 @@ def main(argv: list[str] | None = None) -> int:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     except ValueError:  # not the main thread: leave signals alone
         pass
+    hook = sys.unraisablehook
+    if previous is not None:
+        sys.unraisablehook = _redeliver_swallowed_signals(hook)
     try:
         return _main(argv)
     finally:
         if previous is not None:
+            sys.unraisablehook = hook
             signal.signal(signal.SIGTERM, previous)
 
 

@@ -337,6 +337,34 @@ def test_sigint_into_reproduce_leaves_out_absent_or_as_before(seconds, previous,
     _reproduce_interrupted_at(seconds, tmp_path, previous)
 
 
+def test_a_sigint_that_lands_in_a_weakref_callback_still_interrupts_the_command(tmp_path, capsys, monkeypatch):
+    """Python drops an exception raised in a weakref callback ("Exception ignored in ..."); a
+    SIGINT that arrives there (matplotlib closing a figure runs many) must still stop the command."""
+    import weakref
+
+    import railsym.commands.modes as modes_cmd
+
+    class Thing:
+        pass
+
+    def interrupt(_ref):
+        raise KeyboardInterrupt
+
+    def slow(*args, **kwargs):
+        thing = Thing()
+        ref = weakref.ref(thing, interrupt)  # noqa: F841 (the callback needs the ref alive)
+        del thing  # the callback raises KeyboardInterrupt, which Python cannot propagate
+        for _ in range(100):
+            time.sleep(0.01)
+        raise AssertionError("not interrupted")
+
+    monkeypatch.setattr(modes_cmd, "modes", slow)
+    got, out, err = run_cli(["modes", "two_body_12dof", "--plot", str(tmp_path / "f.png"), "--json"], capsys)
+    assert got == 130 and _one_line(err) and "interrupted (SIGINT)" in err, err
+    assert json.loads(out)["error"]["kind"] == "interrupted"
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("sig, code, words", [(signal.SIGTERM, 143, "terminated (SIGTERM)"),
                                                (signal.SIGINT, 130, "interrupted (SIGINT)")])
 def test_signal_during_a_command_exits_with_its_status_and_one_line(sig, code, words, tmp_path, capsys,
