@@ -180,20 +180,19 @@ def test_ride_term_on_the_nonlinear_mount_equals_an_independent_cvodes_run(tmp_p
     bp = tuning.bind(problem, model_file)
     term = bp.entries[0][0].term
     x = bp.x_start()
-    value = bp.entries[0][0].term.numpy_values(bp.params(x))[0]
-    # CVODES (BDF, rtol 1e-9) on the same tracks; the band-limited rms of its record by rfft
-    vals = []
-    for tr in term.rms.tracks:
-        rec = simulate_ride(bp.model, bp.params(x), 180.0, 10.0, fs=100.0, settle_s=2.0, track=tr,
-                            points={"floor": ("car", (0.0, 0.0, 0.3))}, integrator="cvodes", rtol=1e-9,
-                            atol=1e-12, check_stability=False)
-        a = rec.points["floor"][:, 2]
-        assert a.size == 1001  # 2.00 s ... 12.00 s at 100 Hz, the samples RideRMS reads
-        A = np.fft.rfft(a)
-        f = np.fft.rfftfreq(a.size, 0.01)
-        keep = (f >= 0.5) & (f <= 20.0)
-        vals.append(math.sqrt(2.0 * np.sum(np.abs(A[keep]) ** 2) / a.size ** 2))
-    assert value == pytest.approx(np.mean(vals), rel=2e-3)
+    per_seed = term.runs.numpy(bp.params(x))[:, 0]  # (n_seeds,) before the seed mean
+    assert term.numpy_values(bp.params(x))[0] == pytest.approx(per_seed.mean(), rel=1e-14)
+    # CVODES (BDF, rtol 1e-8) on the first seed's track; the band-limited rms of its record by rfft
+    rec = simulate_ride(bp.model, bp.params(x), 180.0, 10.0, fs=100.0, settle_s=2.0, track=term.rms.tracks[0],
+                        points={"floor": ("car", (0.0, 0.0, 0.3))}, integrator="cvodes", rtol=1e-8,
+                        atol=1e-11, check_stability=False)
+    a = rec.points["floor"][:, 2]
+    assert a.size == 1001  # 2.00 s ... 12.00 s at 100 Hz, the samples RideRMS reads
+    A = np.fft.rfft(a)
+    f = np.fft.rfftfreq(a.size, 0.01)
+    keep = (f >= 0.5) & (f <= 20.0)
+    # measured 5.8e-7 apart; the step-doubling estimate of the RK4 record is 3.9e-6
+    assert per_seed[0] == pytest.approx(math.sqrt(2.0 * np.sum(np.abs(A[keep]) ** 2) / a.size ** 2), rel=2e-5)
     # and the nonlinearity matters here: the same design with a linear mount differs
     lin = tuning.bind(problem, model_file, overrides={"kv": 0.0})
     assert abs(lin.objective(x) / bp.objective(x) - 1) > 0.05
