@@ -261,6 +261,10 @@ def test_cli_tune_ride_problem_json_and_plot_and_a_bad_file_exits_2(tmp_path, ca
     assert d["design"]["norms"]["base"][0][0]["f_hz"] is None
     assert d["ride_step_error"][0]["at_result"] < d["ride_step_error"][0]["tolerance"]
     assert png.stat().st_size > 10_000
+    from railsym.commands.tune import _text  # the table railsym tune prints without --json, same data
+
+    text = _text(d)
+    assert "RK4 step error" in text and "ABOVE" not in text and "nan" not in text.lower()
     bad = tmp_path / "bad.toml"
     bad.write_text(PROBLEM.format(quantity="ride", extra=RIDE + "\nnorm = \"peak\""))
     code, out, err = run_cli(["tune", model_file, "--problem", str(bad)], capsys)

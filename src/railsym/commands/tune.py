@@ -80,6 +80,11 @@ def _text(d) -> str:
         lines.append(f"{k.replace('_objective', '') + ' design':<24}{d[k]:.6g}")
     if d["gradient_check_rel_err"] is not None:
         lines.append(f"gradient check          rel. error {d['gradient_check_rel_err']:.2e} (CasADi vs central differences)")
+    for r in d.get("ride_step_error") or ():  # time-domain terms: the fixed RK4 step, checked at the result
+        over = r["at_result"] > r["tolerance"]
+        lines.append(f"RK4 step error          {r['at_start']:.2g} at the start, {r['at_result']:.2g} at the result "
+                     f"(tolerance {r['tolerance']:g}{'; ABOVE it: the result is less accurate than asked' if over else ''})"
+                     f" - {r['term'].rsplit(': ', 1)[-1]}")
     lines.append("")
     par = [[k, d["start"]["parameters"].get(k, float("nan"))] + [b["parameters"][k] for b in blocks.values()]
            for k in d["parameters"]]
