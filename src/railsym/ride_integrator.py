@@ -41,6 +41,7 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -241,6 +242,10 @@ def compiled_block(model, m: int, compile: bool = True, derivatives: bool = Fals
         if cc is None or not compile:
             return None
         folder.mkdir(parents=True, exist_ok=True)
+        if derivatives:  # long work: say so (about 30 s for the 28-DOF vehicle, once per machine)
+            sys.stderr.write(f"railsym: compiling the RK4 block of {model.name} with its derivatives "
+                             f"({len(src) // 1000} kB of C, once per machine; cached in {folder})\n")
+            sys.stderr.flush()
         tmp = Path(tempfile.mkdtemp(prefix=".rk4-", dir=folder))
         try:
             (tmp / "block.c").write_text(src)
