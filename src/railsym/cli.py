@@ -31,6 +31,7 @@ from . import __version__
 from .atomic import check_output_dir, check_output_file, temporary_sibling
 from .derive.errors import ModelError
 from .errors import ComputationError, InputError
+from .interrupts import raise_pending
 
 #: Command modules, in the order ``railsym --help`` lists them, with their one-line help. Only
 #: the module of the command being run is imported (its library imports are heavy: sympy for
@@ -275,23 +276,41 @@ def _main(argv: list[str]) -> int:
         _report(prog, "input", _strip_prefix(str(exc), prog), as_json)
         return 2
     except ComputationError as exc:
-        _report(prog, "computation", f"computation failed: {_strip_prefix(str(exc), prog)}", as_json)
-        return 1
+        return _signal_status(prog, as_json) or _failed(prog, _strip_prefix(str(exc), prog), as_json)
     except _numeric_errors() as exc:
-        _report(prog, "computation", f"computation failed: {type(exc).__name__}: {exc}", as_json)
-        return 1
+        return _signal_status(prog, as_json) or _failed(prog, f"{type(exc).__name__}: {exc}", as_json)
     except MemoryError:
-        _report(prog, "computation", "computation failed: out of memory (reduce the problem size)", as_json)
-        return 1
-    except KeyboardInterrupt:
-        _report(prog, "interrupted", "interrupted (SIGINT); nothing written", as_json)
-        return 130
-    except Terminated:
-        _report(prog, "interrupted", "terminated (SIGTERM); nothing written", as_json)
-        return 143
+        return _failed(prog, "out of memory (reduce the problem size)", as_json)
+    except (KeyboardInterrupt, Terminated) as exc:
+        return _interrupted(prog, exc, as_json)
     finally:
         if tmp_plot and os.path.exists(tmp_plot):
             os.unlink(tmp_plot)
+
+
+def _failed(prog: str, message: str, as_json: bool) -> int:
+    _report(prog, "computation", f"computation failed: {message}", as_json)
+    return 1
+
+
+def _interrupted(prog: str, exc: BaseException, as_json: bool) -> int:
+    """Exit 130 (SIGINT) or 143 (SIGTERM), nothing written."""
+    if isinstance(exc, Terminated):
+        _report(prog, "interrupted", "terminated (SIGTERM); nothing written", as_json)
+        return 143
+    _report(prog, "interrupted", "interrupted (SIGINT); nothing written", as_json)
+    return 130
+
+
+def _signal_status(prog: str, as_json: bool) -> int:
+    """A failed computation that a signal stopped: CasADi catches a KeyboardInterrupt raised in a
+    Python callback and IPOPT reports an error instead (:mod:`railsym.interrupts`); then the
+    status of the signal (130/143), else 0."""
+    try:
+        raise_pending()
+    except (KeyboardInterrupt, Terminated) as exc:
+        return _interrupted(prog, exc, as_json)
+    return 0
 
 
 def _strip_prefix(message: str, prog: str) -> str:

@@ -466,3 +466,37 @@ def test_tune_start_outside_the_bounds_is_said_not_silently_clipped(capsys):
 def test_design_dva_on_the_vehicle_prints_no_nan(capsys):
     code, out, err = run_cli(["design-dva", "vehicle_28dof"], capsys)
     assert code in (0, 1) and "nan" not in out.lower(), (out, err)
+
+
+@pytest.mark.parametrize("where", ["jacobian", "iteration"])
+def test_a_sigint_that_ipopt_swallows_in_a_callback_still_exits_130(tmp_path, capsys, monkeypatch, where):
+    """CasADi catches a KeyboardInterrupt raised in a Python callback and IPOPT stops with
+    NonIpopt_Exception_Thrown; railsym.interrupts remembers it, so `tune` exits 130, not 1
+    ('computation failed'). The interrupt is raised here on the 3rd analytic-Jacobian call or the
+    3rd iteration callback, where a real Ctrl-C lands."""
+    from railsym.tuning import direct, solvers
+
+    calls = [0]
+
+    def interrupt_third(original):
+        def wrapped(*args, **kwargs):
+            calls[0] += 1
+            if calls[0] == 3:
+                raise KeyboardInterrupt
+            return original(*args, **kwargs)
+        return wrapped
+
+    if where == "jacobian":
+        monkeypatch.setattr(direct.GroupDirect, "evaluate", interrupt_third(direct.GroupDirect.evaluate))
+    else:
+        original = solvers._iteration_callback
+        monkeypatch.setattr(solvers, "_iteration_callback",
+                            lambda nz, ng, collect: original(nz, ng, interrupt_third(collect)))
+    ex = Path(__file__).resolve().parents[2] / "docs" / "examples" / "tuning"
+    plot = tmp_path / "t.png"
+    code, out, err = run_cli(["tune", str(ex / "den_hartog.toml"), "--problem", str(ex / "den_hartog_hinf.toml"),
+                              "--quiet", "--plot", str(plot)], capsys)
+    assert calls[0] >= 3
+    assert code == 130, err
+    assert "interrupted" in err and "computation failed" not in err and out == ""
+    assert not plot.exists() and list(tmp_path.iterdir()) == []

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import pseudo_excitation as pe
+from ..interrupts import noting
 from .objectives import FRFTerm, TermGroup
 
 __all__ = ["GroupDirect", "group_callback", "matrices_function"]
@@ -265,6 +266,7 @@ def group_callback(ev: GroupDirect, nx: int, name: str):
         def get_sparsity_out(self, i):
             return ca.Sparsity.dense(nq, nx)
 
+        @noting
         def eval(self, arg):
             _, dq = ev.evaluate(np.array(arg[0]), jac=True)
             return [ca.DM(dq.transpose(1, 0, 2).reshape(nq, nx))]
@@ -286,6 +288,7 @@ def group_callback(ev: GroupDirect, nx: int, name: str):
         def get_sparsity_out(self, i):
             return ca.Sparsity.dense(nq, 1)
 
+        @noting
         def eval(self, arg):
             q, _ = ev.evaluate(np.array(arg[0]))
             return [ca.DM(q.ravel(order="F"))]

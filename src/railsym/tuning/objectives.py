@@ -37,6 +37,7 @@ from ..comfort.power_weighting import power_weighting
 from ..derive.modelfile import GROUND, load_model_file
 from ..errors import ComputationError, InputError
 from ..frf import dof_output_matrix, frf_casadi, frf_modal, point_output_matrix
+from ..interrupts import noting
 from ..stability import with_speed
 from .problem import ConstraintSpec, Expression, ObjectiveSpec
 
@@ -505,6 +506,7 @@ class MaxRealEigenvalue:
                 def get_sparsity_in(self, i):
                     return ca.Sparsity.dense(len(outer.model.parameters), 1)
 
+                @noting
                 def eval(self, arg):
                     return [float(outer.numpy_value(np.array(arg[0]).ravel()))]
 

@@ -36,6 +36,7 @@ from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
 from ..errors import ComputationError, InputError
+from ..interrupts import noting, raise_pending
 from ..pseudo_excitation import local_maxima
 from ..study.engine import auto_scheduler, canonical_json, raise_failure, run_tasks
 from .direct import GroupDirect, group_callback
@@ -300,6 +301,7 @@ def _iteration_callback(nz: int, ng: int, collect):
                 return ca.Sparsity.dense(ng)
             return ca.Sparsity(0, 0)
 
+        @noting
         def eval(self, arg):
             collect(float(arg[1]))
             return [0]
@@ -484,6 +486,7 @@ def tune_ipopt(bp: BoundProblem, x0=None, maxiter: int = 500, tol: float = 1e-8,
         setup_s += time.perf_counter() - t_setup
         t0 = time.perf_counter()
         sol = solver(x0=nlp.start, lbx=nlp.lbz, ubx=nlp.ubz, lbg=-np.inf, ubg=0.0, **warm)
+        raise_pending()  # a Ctrl-C that IPOPT swallowed in a callback
         wall += time.perf_counter() - t0
         st = solver.stats()
         status = str(st.get("return_status", "unknown"))

@@ -1,0 +1,45 @@
+"""Signals that arrive while CasADi runs railsym's Python callbacks.
+
+Python raises ``KeyboardInterrupt`` for Ctrl-C (and the CLI's SIGTERM handler raises
+``railsym.cli.Terminated``) at the next bytecode the main thread runs. During an IPOPT solve
+that is almost always inside a Python ``casadi.Callback``: the analytic Jacobians of
+:mod:`railsym.tuning.direct`, the iteration callback, an eigenvalue constraint. CasADi catches
+the exception there, IPOPT stops with ``NonIpopt_Exception_Thrown``, and the signal is lost: the
+command would report a failed computation (exit 1) instead of an interruption (130).
+
+:func:`noting` wraps a callback's ``eval`` so that such an exception is remembered;
+:func:`raise_pending` raises it again. The solver calls it after IPOPT returns, and the CLI calls
+it before it reports a failure.
+"""
+
+from __future__ import annotations
+
+import functools
+
+__all__ = ["noting", "raise_pending"]
+
+_PENDING: list[BaseException] = []
+
+
+def noting(method):
+    """Decorator for a ``casadi.Callback.eval``: a KeyboardInterrupt (or any other
+    BaseException that is not an Exception) raised in it is remembered, then propagates."""
+
+    @functools.wraps(method)
+    def wrapper(*args, **kwargs):
+        try:
+            return method(*args, **kwargs)
+        except BaseException as exc:
+            if not isinstance(exc, Exception):
+                _PENDING.append(exc)
+            raise
+
+    return wrapper
+
+
+def raise_pending() -> None:
+    """Raise the first remembered signal exception (and forget them all); nothing if none."""
+    if _PENDING:
+        exc = _PENDING[0]
+        _PENDING.clear()
+        raise exc
