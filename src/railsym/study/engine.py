@@ -57,6 +57,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from .. import __version__
+from ..atomic import signals_deferred
 from ..errors import ComputationError, InputError
 from .store import Store
 
@@ -258,10 +259,22 @@ def connect(scheduler=None, workers: int | None = None, connect_timeout_s: float
         if n < 1:
             raise InputError(f"workers {workers}: must be at least 1")
         # Port 0: any free port (the scheduler's HTTP server; the dashboard pages need bokeh).
-        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=":0", silence_logs=logging.ERROR)
-        client = distributed.Client(cluster)
-        return client, True
+        started = []
+        try:
+            # a Ctrl-C during the start-up (seconds) waits until the cluster is up, and then closes
+            # it: an interrupted LocalCluster would be left to distributed's atexit, which prints
+            # tracebacks of its workers
+            with signals_deferred():
+                # CRITICAL: a task's error reaches the caller through its future (recorded as a failed
+                # task); worker-side ERROR lines (heartbeats during a shutdown) would only be noise
+                cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
+                started.append(distributed.Client(cluster))
+        except BaseException:
+            if started:
+                _close(started[0], True)
+            raise
+        return started[0], True
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise InputError(f"scheduler {scheduler!r}: expected an address such as tcp://host:8786, or 'none'")
     try:
@@ -291,9 +304,12 @@ def _close(client, owned: bool) -> None:
     if client is None or not owned:
         return
     cluster = client.cluster
-    client.close()
-    if cluster is not None:
-        cluster.close()
+    # A second Ctrl-C (or the CLI's re-sent one) must not cut the shutdown short: the worker
+    # processes would be left to print their heartbeat tracebacks. Signals wait until it is done.
+    with signals_deferred():
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def run_tasks(fn: Callable[[dict], dict], tasks: Iterable[Mapping], scheduler=None, store=None,
@@ -377,10 +393,10 @@ def run_tasks(fn: Callable[[dict], dict], tasks: Iterable[Mapping], scheduler=No
 
     client, owned = (None, False)
     dashboard, where = None, "serial"
-    if todo:
-        client, owned = connect(scheduler, workers, connect_timeout_s)
-    pr.started = time.perf_counter()  # the ETA counts from here, not from the cluster's start-up
     try:
+        if todo:
+            client, owned = connect(scheduler, workers, connect_timeout_s)
+        pr.started = time.perf_counter()  # the ETA counts from here, not from the cluster's start-up
         if client is None:
             for k in todo:
                 pr.running = 1
