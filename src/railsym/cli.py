@@ -31,7 +31,7 @@ from . import __version__
 from .atomic import check_output_dir, check_output_file, temporary_sibling
 from .derive.errors import ModelError
 from .errors import ComputationError, InputError
-from .interrupts import raise_pending
+from . import interrupts
 
 #: Command modules, in the order ``railsym --help`` lists them, with their one-line help. Only
 #: the module of the command being run is imported (its library imports are heavy: sympy for
@@ -243,6 +243,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     prog = "railsym"
+    interrupts.clear()  # nothing from an earlier command in this process
     as_json = _JSON_REQUESTED[0]
     plot = tmp_plot = None
     try:
@@ -295,6 +296,7 @@ def _failed(prog: str, message: str, as_json: bool) -> int:
 
 def _interrupted(prog: str, exc: BaseException, as_json: bool) -> int:
     """Exit 130 (SIGINT) or 143 (SIGTERM), nothing written."""
+    interrupts.clear()  # the same signal, if a callback also noted it
     if isinstance(exc, Terminated):
         _report(prog, "interrupted", "terminated (SIGTERM); nothing written", as_json)
         return 143
@@ -307,7 +309,7 @@ def _signal_status(prog: str, as_json: bool) -> int:
     Python callback and IPOPT reports an error instead (:mod:`railsym.interrupts`); then the
     status of the signal (130/143), else 0."""
     try:
-        raise_pending()
+        interrupts.raise_pending()
     except (KeyboardInterrupt, Terminated) as exc:
         return _interrupted(prog, exc, as_json)
     return 0

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 
-__all__ = ["noting", "raise_pending"]
+__all__ = ["noting", "raise_pending", "clear"]
 
 _PENDING: list[BaseException] = []
 
@@ -35,6 +35,11 @@ def noting(method):
             raise
 
     return wrapper
+
+
+def clear() -> None:
+    """Forget remembered signals (a command starts; or its interrupt was already handled)."""
+    _PENDING.clear()
 
 
 def raise_pending() -> None:
