@@ -719,12 +719,23 @@ class RideRMS:
         out = np.stack([np.array(self.function(row)) for row in flat]) if flat.shape[0] else np.zeros((0, self.n_runs, self.n_out))
         return out.reshape(P.shape[:-1] + (self.n_runs, self.n_out))
 
+    def run(self, p) -> RK4Solution:
+        """The numeric RK4 run on the first track at the design ``p``, with the fixed step
+        (no refinement): its states, accelerations and step-doubling error estimate."""
+        return integrate_track(self.model, np.asarray(p, dtype=float), self.tracks[0], self.speed_ms,
+                               self.duration_s, self.fs, settle_s=self.settle_s, substeps=self.substeps,
+                               tol=np.inf, error_dofs=self.error_dofs, backend="vm")
+
+    def record(self, p) -> np.ndarray:
+        """(n_samples, n_out) output accelerations of :meth:`run` (m/s², unweighted), the samples the
+        rms reads: after the run-in, at ``fs``."""
+        run = self.run(p)
+        keep = (run.t >= self.settle_s - 1e-12) & (run.t > 0)
+        return run.qdd[keep] @ self.Cout.T
+
     def step_error(self, p) -> float:
         """Step-doubling error estimate of the fixed step at the design ``p`` on the first track."""
-        run = integrate_track(self.model, np.asarray(p, dtype=float), self.tracks[0], self.speed_ms, self.duration_s,
-                              self.fs, settle_s=self.settle_s, substeps=self.substeps, tol=np.inf,
-                              error_dofs=self.error_dofs, backend="vm")
-        return float(run.error_estimate)
+        return float(self.run(p).error_estimate)
 
 
 def check_inputs_fixed(model, p_ref, moved) -> None:

@@ -34,7 +34,7 @@ from scipy.signal import welch
 
 from ..comfort.power_weighting import power_weighting
 from ..errors import InputError
-from ..ride_integrator import RideRMS, check_inputs_fixed, integrate_track
+from ..ride_integrator import RideRMS, check_inputs_fixed
 from ..simulate import TrackRealisation, synthesize_track, track_band_m
 from ..stability import with_speed
 from .objectives import output_matrix
@@ -142,9 +142,10 @@ class RideRuns:
             return P
         import casadi as ca
 
-        e = np.zeros(len(self.model.parameters))
-        e[self.model.parameters.index(name)] = 1.0
-        return P - ca.DM(e) * P[int(np.argmax(e))] + ca.DM(e) * self.speed
+        i = self.model.parameters.index(name)
+        e = ca.DM.zeros(len(self.model.parameters))
+        e[i] = 1.0
+        return P + e * (self.speed - P[i])
 
     def numpy(self, P) -> np.ndarray:
         """(..., n_seeds, n_out) rms of parameter vectors P (..., n_p) (the last call remembered)."""
@@ -166,12 +167,7 @@ class RideRuns:
     def record(self, p) -> np.ndarray:
         """(n_samples, n_out) accelerations of all outputs after the run-in on the first seed
         (the fixed step; m/s², unweighted), sampled at ``fs``."""
-        r = self.rms
-        run = integrate_track(self.model, self.at_speed(np.asarray(p, dtype=float)), r.tracks[0], r.speed_ms,
-                              r.duration_s, r.fs, settle_s=r.settle_s, substeps=r.substeps, tol=np.inf,
-                              error_dofs=r.error_dofs, backend="vm")
-        keep = (run.t >= r.settle_s - 1e-12) & (run.t > 0)  # the samples RideRMS reads
-        return run.qdd[keep] @ r.Cout.T
+        return self.rms.record(self.at_speed(np.asarray(p, dtype=float)))
 
     def step_error(self, p) -> float:
         """The step-doubling error estimate of the fixed step at the design ``p`` (first seed)."""
