@@ -21,8 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))  # `derive` is importable from the checkout as a top-level package
-
-from derive.build import build_model, builtin_models  # noqa: E402
+MODEL_DIR = ROOT / "derive" / "models"  # derive.build.MODEL_DIR, known here without importing sympy
 
 _VERSION_LINES = re.compile(r"^# (hash|tools): .*$|^  \"(hash|tools)\".*$|^    \"(sympy|casadi|railsym)\": .*$", re.M)
 
@@ -40,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", action="append", default=[], metavar="NAME",
                     help="only this built-in model (repeatable; default: all of them)")
     args = ap.parse_args(argv)
-    models = builtin_models()
+    models = sorted(MODEL_DIR.glob("*.toml"))
     if args.model:
         unknown = sorted(set(args.model) - {p.stem for p in models})
         if unknown:
@@ -48,6 +47,9 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
             return 2
         models = [p for p in models if p.stem in args.model]
+
+    # Imported once the arguments are known good: a usage error costs no sympy import (~1 s).
+    from derive.build import build_model
 
     version = railsym_version()
     files: dict[str, str] = {}

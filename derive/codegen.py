@@ -76,7 +76,43 @@ def _state_names(model: SymbolicModel) -> dict[sp.Symbol, tuple[str, str, int]]:
     return out
 
 
-def _block(model: SymbolicModel, mats: dict[str, sp.Matrix], printer: _Printer) -> Block:
+@dataclass
+class _Reduced:
+    """One group of matrices after cse, before printing: the same for every backend."""
+
+    params: list[tuple[str, int]]
+    temps: list[tuple[sp.Symbol, sp.Expr]]
+    entries: list[tuple[str, int, int, sp.Expr]]  # (matrix name, i, j, reduced expression)
+    names: list[str]
+    shapes: dict[str, tuple[int, int]]
+    state: list[tuple[str, str, int]]
+
+    def printed(self, printer: _Printer) -> Block:
+        entries = {name: [] for name in self.names}
+        for name, i, j, e in self.entries:
+            entries[name].append((i, j, printer.doprint(e)))
+        return Block(self.params, [(str(t), printer.doprint(e)) for t, e in self.temps], entries, self.shapes,
+                     self.state)
+
+
+#: The module alias the printer writes (``ALIAS.sin``), replaced by ``np`` or ``ca``.
+_ALIAS = "\x00"
+
+
+def _aliased(block: Block, alias: str) -> Block:
+    def sub(code: str) -> str:
+        return code.replace(_ALIAS, alias)
+
+    return Block(block.params, [(t, sub(c)) for t, c in block.temps],
+                 {name: [(i, j, sub(c)) for i, j, c in es] for name, es in block.entries.items()}, block.shapes,
+                 block.state)
+
+
+def _reduce(model: SymbolicModel, mats: dict[str, sp.Matrix]) -> _Reduced:
+    """Rename parameters and states to their generated names and cse the non-zero entries.
+
+    Done once per group and printed by each backend (numpy, CasADi): cse is most of a model's
+    code-generation time."""
     index = {s: i for i, s in enumerate(model.parameter_symbols)}
     rename = {s: sp.Symbol(_var(s.name)) for s in model.parameter_symbols}
     states = _state_names(model) if model.coordinates is not None else {}
@@ -91,17 +127,9 @@ def _block(model: SymbolicModel, mats: dict[str, sp.Matrix], printer: _Printer) 
     temps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_x"), order="canonical")
     used = set().union(*(e.free_symbols for e in reduced), *(e.free_symbols for _, e in temps)) if flat else set()
     params = [(_var(s.name), index[s]) for s in model.parameter_symbols if rename[s] in used]
-    entries = {name: [] for name in mats}
-    for (name, i, j), e in zip(where, reduced):
-        entries[name].append((i, j, printer.doprint(e)))
     state = sorted((v for s, v in states.items() if sp.Symbol(v[0]) in used), key=lambda v: (v[1], v[2]))
-    return Block(
-        params,
-        [(str(t), printer.doprint(e)) for t, e in temps],
-        entries,
-        {name: A.shape for name, A in mats.items()},
-        state,
-    )
+    return _Reduced(params, list(temps), [(*w, e) for w, e in zip(where, reduced)], list(mats),
+                    {name: A.shape for name, A in mats.items()}, state)
 
 
 def input_hash(model_source: str) -> str:
@@ -190,31 +218,36 @@ def render_model(model: SymbolicModel, railsym_version: str, source_label: str) 
         "json": lambda v: json.dumps(v),
         "tup": lambda v: repr(tuple(v)),
     }
-    out = {}
-    for kind, alias in (("numpy", "np"), ("casadi", "ca")):
-        printer = _Printer(alias)
-        ctx["blocks"] = {name: _block(model, {name: A}, printer) for name, A in mats.items()}
-        ctx["positions"] = _block(model, {"positions": positions}, printer)
-        unb = [f.unbalance for f in model.definition.force_inputs if f.unbalance]
-        ctx["unbalance"] = _block(model, {"unbalance": sp.Matrix([[u["m"] * u["e"] for u in unb],
-                                                                  [u["phase"] for u in unb]]) if unb else sp.zeros(2, 0)},
-                                  printer)
-        ctx["n_unb"] = len(unb)
-        mps = model.definition.measuring_points
-        ctx["n_mp"] = len(mps)
-        ctx["mpoints"] = _block(model, {"mpoints": sp.Matrix([list(m.point) for m in mps]) if mps else sp.zeros(0, 3)},
-                                printer)
-        checks = model.definition.checks
-        ctx["value_checks"] = [(what, kind, A.shape) for what, kind, A in checks]
-        ctx["checks"] = _block(model, {f"check{i}": A for i, (_, _, A) in enumerate(checks)}, printer)
-        nl = model.nonlinear
-        n = len(model.dofs)
-        ctx["nonlinear"] = [name for name, *_ in nl]
-        ctx["nl"] = _block(model, {
+    unb = [f.unbalance for f in model.definition.force_inputs if f.unbalance]
+    mps = model.definition.measuring_points
+    checks = model.definition.checks
+    nl = model.nonlinear
+    n = len(model.dofs)
+    groups = {f"M:{name}": {name: A} for name, A in mats.items()}
+    groups.update({
+        "positions": {"positions": positions},
+        "unbalance": {"unbalance": sp.Matrix([[u["m"] * u["e"] for u in unb], [u["phase"] for u in unb]])
+                      if unb else sp.zeros(2, 0)},
+        "mpoints": {"mpoints": sp.Matrix([list(m.point) for m in mps]) if mps else sp.zeros(0, 3)},
+        "checks": {f"check{i}": A for i, (_, _, A) in enumerate(checks)},
+        "nl": {
             "nl_delta": sp.Matrix([[d for _, d, _, _ in nl]]) if nl else sp.zeros(1, 0),
             "nl_force": sp.Matrix([[f for _, _, f, _ in nl]]) if nl else sp.zeros(1, 0),
             "nl_gen": sum((Q for *_, Q in nl), sp.zeros(n, 1)),
-        }, printer)
+        },
+    })
+    reduced = {key: _reduce(model, group) for key, group in groups.items()}
+    ctx.update(n_unb=len(unb), n_mp=len(mps), value_checks=[(what, kind, A.shape) for what, kind, A in checks],
+               nonlinear=[name for name, *_ in nl])
+    # Printed once, with a module alias no identifier can contain; each backend's module name
+    # replaces it (printing is the other half of the code-generation time).
+    printed = {key: r.printed(_Printer(_ALIAS)) for key, r in reduced.items()}
+    out = {}
+    for kind, alias in (("numpy", "np"), ("casadi", "ca")):
+        blocks = {key: _aliased(b, alias) for key, b in printed.items()}
+        ctx["blocks"] = {name: blocks[f"M:{name}"] for name in mats}
+        for key in ("positions", "unbalance", "mpoints", "checks", "nl"):
+            ctx[key] = blocks[key]
         out[f"{model.name}_{kind}.py"] = env.get_template(f"{kind}.py.j2").render(**ctx)
     out[f"{model.name}.json"] = json.dumps({**description(model), "hash": full, "input_hash": ihash,
                                             "tools": versions}, indent=2) + "\n"

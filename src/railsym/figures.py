@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import LogLocator, NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .comfort import frequency_weighting  # noqa: E402
@@ -29,6 +30,19 @@ def label_outer_grid(axes, n: int, xlabel: str | None = None, **label_kw) -> Non
             ax.xaxis.set_tick_params(which="both", labelbottom=True)
             if xlabel is not None:
                 ax.set_xlabel(xlabel, **label_kw)
+
+
+def log_frequency_axis(ax, lo: float, hi: float) -> None:
+    """A logarithmic x axis over [lo, hi] with minor ticks at 2 and 5 of each decade, unlabelled.
+
+    Matplotlib's default minor ticks (2, 3, ..., 9, labelled when few decades show) are about
+    a third of a log panel's drawing time; 1-2-5 reads as well. Spans under a decade keep the
+    default, whose minor labels are then the only ones."""
+    ax.set_xscale("log")
+    ax.set_xlim(lo, hi)
+    if hi >= 10.0 * lo:
+        ax.xaxis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
+        ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def plot_mode_shapes(mode_list, dofs, path, title="mode shapes", max_modes=12, labels=None):

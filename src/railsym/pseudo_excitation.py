@@ -226,6 +226,35 @@ class PSDResult:
             "units": dict(zip(self.outputs, self.output_units)),
         }
 
+    def with_spectra(self, spectra: Mapping[str, str] | str) -> "PSDResult":
+        """The same response to other registered track spectra, without a new solve.
+
+        Each kind's contribution is |H_k(ω)|² S_k(ω) (Eq. 21), so under spectrum S'_k it is the
+        stored contribution times S'_k(ω/V) / S_k(ω/V): exact, for the spectra of the kinds this
+        result has. ``spectra``: kind -> name (as :func:`response_psd`; a string names one spectrum
+        for every kind). Needs the result's own spectra to be registered names that are positive
+        wherever the new ones are not zero.
+        """
+        if isinstance(spectra, str):
+            spectra = {k: spectra for k in self.by_kind}
+        unknown = set(spectra) - set(self.by_kind)
+        if unknown:
+            raise InputError(f"with_spectra: the result has no {sorted(unknown)[0]!r} contribution "
+                             f"(kinds: {', '.join(self.by_kind)})")
+        w = self.omega
+        old, _ = temporal_spectra({k: self.spectra[k] for k in spectra}, w, self.speed)
+        new, names = temporal_spectra(spectra, w, self.speed)
+        by_kind = dict(self.by_kind)
+        for k in spectra:
+            if np.any((old[k] == 0) & (new[k] != 0) & (w > 0)):
+                raise InputError(f"with_spectra: spectrum {self.spectra[k]!r} ({k}) is zero where "
+                                 f"{names[k]!r} is not: compute the response anew")
+            ratio = np.divide(new[k], old[k], out=np.zeros_like(w), where=old[k] > 0)
+            by_kind[k] = self.by_kind[k] * ratio
+        total = sum(by_kind.values())
+        return PSDResult(self.frequency_hz, total, self.outputs, self.units, self.quantity, self.speed, by_kind,
+                         {**self.spectra, **names}, self.max_real_eigenvalue, self.output_units)
+
     def __getitem__(self, idx) -> "PSDResult":
         """One parameter set (or a sub-batch) of a batched result."""
         if self.psd.ndim == 2:
@@ -637,7 +666,7 @@ def plot_psd_panels(results: Sequence[PSDResult], labels: Sequence[str], path, o
     ``fmax_hz``: upper end of the frequency axis (default the whole computed grid); ``xscale``:
     ``"linear"`` or ``"log"`` frequency axis (the PSD axis stays linear).
     """
-    from .figures import label_outer_grid, plt
+    from .figures import label_outer_grid, log_frequency_axis, plt
 
     outputs = list(outputs) if outputs is not None else list(results[0].outputs)
     styles = list(styles) if styles is not None else ["--", "-", ":", "-."]
@@ -649,8 +678,7 @@ def plot_psd_panels(results: Sequence[PSDResult], labels: Sequence[str], path, o
     letters = "abcdefghijklmnopqrstuvwxyz"
     f_all = np.concatenate([np.asarray(r.frequency_hz, dtype=float) for r in results])
     if xscale == "log":
-        axes[0, 0].set_xscale("log")
-        axes[0, 0].set_xlim(f_all[f_all > 0].min(), fmax_hz or f_all.max())
+        log_frequency_axis(axes[0, 0], f_all[f_all > 0].min(), fmax_hz or f_all.max())
     else:
         axes[0, 0].set_xlim(0, fmax_hz or f_all.max())
     for i, (ax, name) in enumerate(zip(axes.flat, outputs)):

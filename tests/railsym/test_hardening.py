@@ -294,16 +294,25 @@ def _env(tmp_path):
     return dict(os.environ, RAILSYM_CACHE=str(tmp_path / "cache"), PYTHONUNBUFFERED="1")
 
 
-def _interrupt(argv, after_s, sig, tmp_path, cwd):
+def _interrupt(argv, after_s, sig, tmp_path, cwd, when=None):
+    """Run the CLI, send ``sig`` ``after_s`` seconds in (or, with ``when``, as soon as ``when()``
+    holds, polled every 20 ms, at most 60 s), and return (exit status, stdout, stderr)."""
     p = subprocess.Popen([sys.executable, "-m", "railsym.cli", *argv], cwd=cwd, env=_env(tmp_path),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(after_s)
+    if when is None:
+        time.sleep(after_s)
+    else:
+        deadline = time.monotonic() + 60.0
+        while not when() and p.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
     p.send_signal(sig)
     out, err = p.communicate(timeout=120)
     return p.returncode, out, err
 
 
-def _reproduce_interrupted_at(seconds, tmp_path, previous: bool):
+def _reproduce_interrupted_at(seconds, tmp_path, previous: bool, when_writing: bool = False):
+    """SIGINT into ``reproduce --out work/X``: ``seconds`` in, or (``when_writing``) as soon as its
+    temporary sibling folder holds the first file of the new report."""
     work = tmp_path / "work"  # X's folder; the cache is outside it
     work.mkdir()
     out = work / "X"
@@ -312,8 +321,11 @@ def _reproduce_interrupted_at(seconds, tmp_path, previous: bool):
         (out / "report.md").write_text("previous report")
         (out / "fig.png").write_bytes(b"old")
     before = sorted(p.name for p in work.iterdir())
+    def writing():
+        return any(any(d.iterdir()) for d in work.glob(".X.*") if d.is_dir())
+
     code, stdout, err = _interrupt(["reproduce", "--quiet", "--out", str(out)], seconds, signal.SIGINT, tmp_path,
-                                   work)
+                                   work, when=writing if when_writing else None)
     if code == 0:
         pytest.skip(f"reproduce finished within {seconds} s")
     assert code == 130, err
@@ -326,8 +338,8 @@ def _reproduce_interrupted_at(seconds, tmp_path, previous: bool):
         assert not out.exists()
 
 
-def test_sigint_3s_into_reproduce_leaves_the_previous_folder_and_exits_130(tmp_path):
-    _reproduce_interrupted_at(3.0, tmp_path, previous=True)
+def test_sigint_while_reproduce_writes_its_first_figure_leaves_the_previous_folder_and_exits_130(tmp_path):
+    _reproduce_interrupted_at(None, tmp_path, previous=True, when_writing=True)
 
 
 @pytest.mark.slow

@@ -559,3 +559,29 @@ def test_rms_band_edge_at_a_linspace_end_up_to_round_off_is_accepted():
     assert r.rms(0.1, 30.0)[0] == pytest.approx(np.sqrt(f[-1] - 0.1), rel=1e-12)
     with pytest.raises(InputError):
         r.rms(0.1, 30.1)
+
+
+@pytest.mark.parametrize("spectrum", ["paper_printed", "german_high", "fra6", "chinese_tbt3352"])
+def test_with_spectra_equals_a_new_solve_under_the_other_spectrum(spectrum):
+    """Each kind's contribution is |H_k|² S_k: rescaling the stored contributions by S'/S gives what a
+    new pseudo-excitation solve under S' gives (the Fig. 6 comparison relies on it)."""
+    model = load_model("vehicle_23dof")
+    p = resolve_parameters(model, ["paper_table_a2"]).vector()
+    f = np.linspace(0.05, 20.0, 400)
+    base = pe.response_psd(model, p, 300 / 3.6, "german_low", f_hz=f)
+    want = pe.response_psd(model, p, 300 / 3.6, spectrum, f_hz=f)
+    got = base.with_spectra(spectrum)
+    np.testing.assert_allclose(got.psd, want.psd, rtol=1e-11, atol=1e-14 * want.psd.max())
+    for k in want.by_kind:
+        np.testing.assert_allclose(got.by_kind[k], want.by_kind[k], rtol=1e-11, atol=1e-14 * want.psd.max())
+    assert got.spectra == want.spectra and got.outputs == want.outputs
+
+
+def test_with_spectra_refuses_a_kind_the_result_lacks_and_an_unregistered_spectrum():
+    model = load_model("vehicle_23dof")
+    p = resolve_parameters(model, ["paper_table_a2"]).vector()
+    base = pe.response_psd(model, p, 80.0, {"vertical": "german_low"}, f_hz=np.linspace(0.5, 5, 20))
+    with pytest.raises(InputError, match="no 'alignment' contribution"):
+        base.with_spectra({"alignment": "german_low"})
+    with pytest.raises(InputError, match="no_such_spectrum"):
+        base.with_spectra("no_such_spectrum")

@@ -108,8 +108,10 @@ def fig6_comparison(speed_kmh: float | None = None, sensitivity: bool = True) ->
     ref = paper.FIG6_PEAKS
     speed = paper.FIG6_SPEED_KMH if speed_kmh is None else float(speed_kmh)
     results = {}
+    first = fig6_results(speed, FIG6_SPECTRA[0], "per_hz")
     for spec in FIG6_SPECTRA:
-        r_hz = fig6_results(speed, spec, "per_hz")
+        # One solve: the other spectra rescale each irregularity's contribution (PSDResult.with_spectra).
+        r_hz = tuple(r.with_spectra(spec) for r in first)
         for conv in FIG6_CONVENTIONS:
             results[(spec, conv)] = r_hz if conv == "per_hz" else tuple(_rescaled(r, conv) for r in r_hz)
     rows = []
@@ -159,7 +161,8 @@ def section(out_dir, quick: bool = False) -> str:
 
     Needs the built-in ``vehicle_23dof`` and ``vehicle_28dof`` models; without them the
     section is one line saying so. ``quick`` (``railsym reproduce --quick``) leaves out the
-    sensitivity to the assumed parameters.
+    sensitivity to the assumed parameters and the second figure (railsym's curves in the
+    convention that explains the paper's levels: a constant factor on the first).
     """
     out_dir = Path(out_dir)
     head = "## Fig. 6: car-body acceleration PSDs by pseudo-excitation (paper Sect. 3.3-3.4, Eqs. 19-22)"
@@ -245,7 +248,7 @@ def section(out_dir, quick: bool = False) -> str:
     plot_fig6(*own, out_dir / "fig6_psd_german_low_per_hz.png")
     figs = ["fig6_psd_german_low_per_hz.png"]
     key = (best["spectrum"], best["convention"])
-    if key != ("german_low", "per_hz"):
+    if key != ("german_low", "per_hz") and not quick:  # the same curves on another scale: full report only
         name = f"fig6_psd_{key[0]}_{key[1]}.png"
         plot_fig6(*cmp["results"][key], out_dir / name,
                   title=f"Car-body acceleration PSD at {speed:g} km/h: {key[0]}, {key[1]} "

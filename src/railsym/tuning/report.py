@@ -122,7 +122,7 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
     the simulated record on its first seed (:meth:`RideTerm.record_psd`). With several scenarios
     a last panel shows each design's objective per scenario (the worst case is what ``max``
     minimises)."""
-    from ..figures import plt
+    from ..figures import log_frequency_axis, plt
 
     panels = [(i, o) for i, e in enumerate(bp.entries[0]) for o in range(len(e.term.outputs))]
     multi = len(bp.bases) > 1
@@ -145,7 +145,7 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
             ax.plot(ff, y[:, o], ls=styles[k % len(styles)], lw=1.2, label=label)
         ax.set_title(f"{e.term.outputs[o]} ({e.term.spec.quantity}, {e.term.spec.response})", fontsize=9)
         if ff[-1] > 20 * max(ff[0], 1e-12):
-            ax.set_xscale("log")
+            log_frequency_axis(ax, ff[0], ff[-1])
         ax.set_xlabel("frequency (Hz)", fontsize=8)
         ax.set_ylabel(_axis_label(e.term.outputs[o], e.term.spec.quantity, e.term.spec.response), fontsize=8)
         ax.tick_params(labelsize=7)
