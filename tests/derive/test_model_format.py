@@ -408,11 +408,12 @@ def test_rotating_unbalance_response_and_its_time_simulation_match_the_closed_fo
     y = me * w ** 2 / (2e5 - 50 * w ** 2 + 1j * w * 400)
     z = me * w ** 2 * np.exp(-1j * np.pi / 2) / (3e5 - 50 * w ** 2 + 1j * w * 300)
     np.testing.assert_allclose(X, np.stack([y, z], -1), rtol=1e-13)
-    # Time domain: the same force, steady state after the transient (time constants 0.25 s, 0.33 s).
+    # Time domain: the same force, steady state after the transient (time constants 0.25 s, 0.33 s:
+    # after 7 s it has decayed by e^-21 < 1e-9).
     om = 60.0
-    t = np.linspace(0, 12.0, 4001)
+    t = np.linspace(0, 8.0, 2667)
     sol = simulate_forces(model, np.zeros(0), lambda t: me * om ** 2 * np.array([np.cos(om * t), np.cos(om * t - np.pi / 2)]), t)
-    late = t > 10.0
+    late = t > 7.0
     steady = (np.stack([y[1], z[1]])[:, None] * np.exp(1j * om * t[late])).real
     np.testing.assert_allclose(sol.y[:2, late], steady, atol=1e-8 * np.abs(steady).max())
 

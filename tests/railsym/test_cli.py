@@ -1,6 +1,7 @@
 """The command-line contract: JSON keys, exit statuses, one-line errors, nothing written."""
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -124,6 +125,11 @@ def _check_report(tmp_path, out):
     for needle in ("Table 1a", "check-paper", "fig2_main_modes.png", "HSLDS", "fig10_sperling.png", "fig11_rms.png"):
         assert needle in report
     assert "eq8" in report and "paper-error" in report
+    # Sect. 4, the HSLDS mount: its numbers (paper Table 3 and Eq. 25) and its figure
+    hslds = re.search(r"\n## \d+\. HSLDS mount.*?(?=\n## |\Z)", report, re.S).group(0)
+    for s in ("0.337", "91.1 %", "446800", "1.3841e+06", "43700", "mg/(4 k_ez)"):
+        assert s in hslds
+    assert (tmp_path / "rep" / "hslds_fig9.png").is_file()
     figures = json.loads(out)["figures"]
     assert figures and all(p.endswith(".png") and Path(p).is_file() for p in figures)
 

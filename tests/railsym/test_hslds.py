@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from railsym import hslds
-from railsym.paper import sect4
 from railsym.errors import InputError
 
 M, KEZ, N, DST, DL, G = 6000.0, 4.37e4, 4, 0.03, 0.1, 9.81
@@ -242,14 +241,11 @@ def test_bad_frequency():
 # ------------------------------------------------------------------ figure and report
 
 
-def test_plot_and_report(tmp_path, paper, op):
+def test_plot_writes_a_png(tmp_path, paper, op):
+    # The report's Sect. 4 text (its numbers and hslds_fig9.png) is checked in the report test
+    # (tests/railsym/test_cli.py::_check_report), which builds that section anyway.
     png = hslds.plot_hslds(paper, op, tmp_path / "fig.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    md = sect4.section(tmp_path / "report")
-    assert (tmp_path / "report" / "hslds_fig9.png").is_file()
-    for s in ("0.337", "91.1 %", "446800", "1.3841e+06", "43700", "mg/(4 k_ez)"):
-        assert s in md
-    assert md.startswith("## ")
 
 
 # ------------------------------------------------------------------ CLI

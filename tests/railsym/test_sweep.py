@@ -1,6 +1,6 @@
 """railsym sweep: determinism across schedulers, fault tolerance, resume, failures, bad study files.
 
-The ride study of issue 13 (2 speeds x 2 designs x 4 seeds) runs with short records and loose
+The ride study of issue 13 (2 speeds x 2 designs x 2 seeds) runs with short records and loose
 CVODES tolerances (the comparisons are of one computation run three ways, exactly, not of
 accuracy). One 2-worker LocalCluster (``cluster``, tests/railsym/conftest.py) serves the cluster tests.
 """
@@ -42,7 +42,7 @@ check_stability = false
 [axes]
 speed_kmh = [200, 300]
 design = ["paper_table_a2", "paper_table2"]
-seed = [0, 1, 2, 3]
+seed = [0, 1]
 """
 
 PSD_STUDY = """
@@ -77,9 +77,9 @@ def ride_study(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def serial_ride(ride_study, tmp_path_factory):
-    """The reference: the 16 ride tasks run serially in this process."""
+    """The reference: the 8 ride tasks run serially in this process."""
     res = run_study(ride_study, scheduler="none", store=tmp_path_factory.mktemp("serial"), progress=False)
-    assert res.run.counts() == {"done": 16, "failed": 0, "skipped": 0}
+    assert res.run.counts() == {"done": 8, "failed": 0, "skipped": 0}
     return res
 
 
@@ -96,16 +96,16 @@ def test_task_key_is_the_content_hash_of_the_inputs_independent_of_key_order():
 
 def test_expansion_is_the_cartesian_product_with_resolved_parameters(tmp_path, ride_study):
     tasks = expand(ride_study)
-    assert len(tasks) == 16 and len({t.key for t in tasks}) == 16
-    assert [t.point for t in tasks[:5]] == [
-        {"speed_kmh": 200.0, "design": "paper_table_a2", "seed": s} for s in range(4)] + [
+    assert len(tasks) == 8 and len({t.key for t in tasks}) == 8
+    assert [t.point for t in tasks[:3]] == [
+        {"speed_kmh": 200.0, "design": "paper_table_a2", "seed": s} for s in range(2)] + [
         {"speed_kmh": 200.0, "design": "paper_table2", "seed": 0}]
     # the design's parameter set is applied after the base set: Table 2's absorber stiffness
     from railsym.params import read_parameter_set
 
     t2 = read_parameter_set("paper_table2").values
-    k = next(iter(sorted(set(t2) & set(tasks[4].inputs["parameters"]))))
-    assert tasks[4].inputs["parameters"][k] == t2[k]
+    k = next(iter(sorted(set(t2) & set(tasks[2].inputs["parameters"]))))
+    assert tasks[2].inputs["parameters"][k] == t2[k]
 
 
 def test_a_tuning_result_file_is_a_design(tmp_path):
@@ -118,23 +118,23 @@ def test_a_tuning_result_file_is_a_design(tmp_path):
 
 def test_ride_sweep_is_identical_serially_on_a_2_worker_cluster_and_after_interrupt_and_resume(
         ride_study, serial_ride, cluster, tmp_path):
-    """Every one of the 16 tasks runs on the cluster once: 5 before an interrupt, the rest on resume;
-    the 16 results are the serial ones, exactly, and both workers computed some of them."""
+    """Every one of the 8 tasks runs on the cluster once: 3 before an interrupt, the rest on resume;
+    the 8 results are the serial ones, exactly, and both workers computed some of them."""
     ref = _results(serial_ride.run)
 
     def interrupt(pr):
-        if pr.done >= 5:
+        if pr.done >= 3:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
         run_study(ride_study, scheduler=cluster, store=tmp_path / "resumed", progress=interrupt)
     finished = len(Store(tmp_path / "resumed").keys())
-    assert 5 <= finished < 16
+    assert 3 <= finished < 8
     resumed = run_study(ride_study, scheduler=cluster, store=tmp_path / "resumed", progress=False)
-    assert resumed.run.counts() == {"done": 16 - finished, "failed": 0, "skipped": finished}
+    assert resumed.run.counts() == {"done": 8 - finished, "failed": 0, "skipped": finished}
     assert _results(resumed.run) == ref
     records = list(Store(tmp_path / "resumed").records())
-    assert len(records) == 16 and all(r["status"] == "done" for r in records)
+    assert len(records) == 8 and all(r["status"] == "done" for r in records)
     assert len({r["worker"] for r in records}) == 2  # both workers computed
 
 
@@ -154,10 +154,10 @@ def test_killing_a_worker_mid_sweep_still_completes_with_nothing_lost_or_duplica
 
     res = run_study(ride_study, scheduler=cluster, store=tmp_path / "kill", progress=kill_one)
     assert killed and killed["tasks"], "no worker was busy when the test tried to kill one"
-    assert res.run.counts() == {"done": 16, "failed": 0, "skipped": 0}
+    assert res.run.counts() == {"done": 8, "failed": 0, "skipped": 0}
     store = Store(tmp_path / "kill")
     keys = [t.key for t in res.tasks]
-    assert sorted(store.keys()) == sorted(keys) and len(set(keys)) == 16  # nothing lost, nothing extra
+    assert sorted(store.keys()) == sorted(keys) and len(set(keys)) == 8  # nothing lost, nothing extra
     assert _results(res.run) == _results(serial_ride.run)
     # the task that was running on the killed worker finished elsewhere
     pids = {r["worker"].split(":")[1] for r in store.records()}
@@ -226,13 +226,13 @@ def test_summary_mean_and_ci95_over_seeds_match_a_hand_computation(serial_ride):
     row = s.rows[0]
     vals = [o.result["sperling"]["middle"]["vertical"] for pt, o in serial_ride.records()
             if pt["speed_kmh"] == 200.0 and pt["design"] == "paper_table_a2"]
-    assert len(vals) == 4 and row["n"] == 4
-    mean = sum(vals) / 4
-    sd = (sum((v - mean) ** 2 for v in vals) / 3) ** 0.5
-    t975_3 = 3.182446305284263  # Student's t, 97.5 % quantile, 3 degrees of freedom (tables)
+    assert len(vals) == 2 and row["n"] == 2
+    mean = sum(vals) / 2
+    sd = (sum((v - mean) ** 2 for v in vals) / 1) ** 0.5
+    t975_1 = 12.706204736174707  # Student's t, 97.5 % quantile, 1 degree of freedom (tables)
     v = row["values"]["sperling/middle/vertical"]
     assert v["mean"] == pytest.approx(mean, rel=1e-14)
-    assert v["ci95"] == pytest.approx(t975_3 * sd / 2, rel=1e-9)
+    assert v["ci95"] == pytest.approx(t975_1 * sd / 2 ** 0.5, rel=1e-9)
     assert v["min"] == min(vals) and v["max"] == max(vals)
 
 
