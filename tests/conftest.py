@@ -13,6 +13,10 @@ def _isolated_cache(tmp_path_factory):
     # the RK4 ride integrator would compile its blocks (seconds each) into that fresh cache:
     # tests run CasADi's VM instead (tests/railsym/test_ride_integrator.py checks the C path)
     os.environ.setdefault("RAILSYM_RK4_BACKEND", "vm")
+    # The modal FRF sweep's reference numpy kernels: numba's import and cached-kernel load cost
+    # ~0.4 s per process (~1.6 s with a cold cache, as on a fresh machine), more than it saves in a
+    # test; tests/railsym/test_frf_kernels.py checks the numba kernels against these.
+    os.environ.setdefault("RAILSYM_KERNELS", "numpy")
     yield
 
 

@@ -1,5 +1,7 @@
 """The modal sweep's structure and kernels: coupled blocks, delay phases, numba vs numpy kernels."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,8 @@ from railsym.model import load_model
 from railsym.params import resolve_parameters
 
 MATS = ("M", "C", "K", "Bu", "Bv")
-HAVE_NUMBA = frf_kernels._numba_kernels() is not None
+#: Without importing it at collection (every xdist worker collects this module).
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 def _rel(a, b):
@@ -112,6 +115,11 @@ def test_backends_give_the_same_frf(vehicle, monkeypatch, name):
     Hl = frf_loop(*A, w, psi, vehicle["phi"], delays=vehicle["tau"])
     assert _rel(frf_modal(*A, w, psi, vehicle["phi"], delays=vehicle["tau"]), Hl) < 1e-9
     assert _rel(frf_modal(*A, w), frf_loop(*A, w)) < 1e-9  # no delays: the full FRF matrix
+
+
+def test_the_default_backend_is_numba_when_it_is_installed(monkeypatch):
+    monkeypatch.delenv("RAILSYM_KERNELS", raising=False)  # tests/conftest.py sets numpy for the run
+    assert frf_kernels.backend().name == ("numba" if HAVE_NUMBA else "numpy")
 
 
 def test_unknown_backend_is_an_input_error(monkeypatch):
