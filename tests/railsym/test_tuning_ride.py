@@ -127,10 +127,13 @@ band_hz = [0.5, 20.0]
 {extra}
 """
 
+#: 10-s records: what the statistical comparisons (the optimum against the PSD optimum, CVODES) need.
 RIDE = 'seeds = [0, 1]\nrecord_s = 10.0\nsettle_s = 2.0'
+#: 4-s records for the tests of the mechanics (keys, CLI, gradients, shared runs).
+RIDE_SHORT = 'seeds = [0, 1]\nrecord_s = 4.0\nsettle_s = 1.0'
 
 
-def _files(tmp_path, quantity="ride", extra=RIDE, kv=0.0, ph=0.0):
+def _files(tmp_path, quantity="ride", extra=RIDE_SHORT, kv=0.0, ph=0.0):
     (tmp_path / "car_dva_params.toml").write_text(PARAMS.format(kv=kv, ph=ph))
     model = tmp_path / "car_dva.toml"
     model.write_text(MODEL)
@@ -176,7 +179,7 @@ def test_ride_rms_equals_the_numpy_rms_and_the_rfft_weighted_rms_of_the_integrat
 
 
 def test_ride_term_on_the_nonlinear_mount_equals_an_independent_cvodes_run(tmp_path):
-    model_file, problem = _files(tmp_path, kv=2.0e5, ph=1.0e6)
+    model_file, problem = _files(tmp_path, extra=RIDE, kv=2.0e5, ph=1.0e6)
     bp = tuning.bind(problem, model_file)
     term = bp.entries[0][0].term
     x = bp.x_start()
@@ -209,7 +212,7 @@ def test_ride_objective_gradient_through_the_simulation_matches_central_differen
 def test_time_domain_optimum_of_a_linear_model_is_the_frequency_domain_optimum(tmp_path):
     """For a linear model the seed-mean rms estimates the pseudo-excitation rms of the same band,
     so the two optima agree up to the scatter of two 10-s records."""
-    model_file, ride = _files(tmp_path)
+    model_file, ride = _files(tmp_path, extra=RIDE)
     _, psd = _files(tmp_path, "psd")
     r_ride = tuning.tune(ride, model_file)
     b_psd = tuning.bind(psd, model_file)
@@ -266,7 +269,7 @@ def test_cli_tune_ride_problem_json_and_plot_and_a_bad_file_exits_2(tmp_path, ca
     text = _text(d)
     assert "RK4 step error" in text and "ABOVE" not in text and "nan" not in text.lower()
     bad = tmp_path / "bad.toml"
-    bad.write_text(PROBLEM.format(quantity="ride", extra=RIDE + "\nnorm = \"peak\""))
+    bad.write_text(PROBLEM.format(quantity="ride", extra=RIDE_SHORT + "\nnorm = \"peak\""))
     code, out, err = run_cli(["tune", model_file, "--problem", str(bad)], capsys)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "norm" in err
 
@@ -274,9 +277,9 @@ def test_cli_tune_ride_problem_json_and_plot_and_a_bad_file_exits_2(tmp_path, ca
 def test_a_measuring_point_name_is_the_same_output_as_its_body_point(tmp_path):
     model_file, _ = _files(tmp_path)
     by_point = tmp_path / "point.toml"
-    by_point.write_text(PROBLEM.format(quantity="ride", extra=RIDE).replace('"car:0,0,0.3:z"', '"car:3,0,0.3:z"'))
+    by_point.write_text(PROBLEM.format(quantity="ride", extra=RIDE_SHORT).replace('"car:0,0,0.3:z"', '"car:3,0,0.3:z"'))
     by_name = tmp_path / "name.toml"
-    by_name.write_text(PROBLEM.format(quantity="ride", extra=RIDE).replace('"car:0,0,0.3:z"', '"floor"'))
+    by_name.write_text(PROBLEM.format(quantity="ride", extra=RIDE_SHORT).replace('"car:0,0,0.3:z"', '"floor"'))
     a, b = tuning.bind(str(by_point), model_file), tuning.bind(str(by_name), model_file)
     assert b.entries[0][0].term.outputs == ("floor:z",)
     x = a.x_start()
@@ -311,10 +314,10 @@ weighting = "Wb"
 spectrum = "german_low"
 speed_kmh = 180.0
 """
-    (tmp_path / "two.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE) + second + RIDE + "\n")
-    (tmp_path / "second.toml").write_text(PROBLEM.split("[[objective]]")[0] + second + RIDE + "\n")
-    (tmp_path / "apart.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE) + second
-                                         + RIDE.replace("[0, 1]", "[0, 2]") + "\n")
+    (tmp_path / "two.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE_SHORT) + second + RIDE_SHORT + "\n")
+    (tmp_path / "second.toml").write_text(PROBLEM.split("[[objective]]")[0] + second + RIDE_SHORT + "\n")
+    (tmp_path / "apart.toml").write_text(PROBLEM.format(quantity="ride", extra=RIDE_SHORT) + second
+                                         + RIDE_SHORT.replace("[0, 1]", "[0, 2]") + "\n")
     both = tuning.bind(str(tmp_path / "two.toml"), model_file)
     a, b = (e.term for e in both.entries[0])
     assert a.runs is b.runs and a.rows == [0] and b.rows == [1, 2]
