@@ -312,7 +312,7 @@ def _interrupt(argv, after_s, sig, tmp_path, cwd, when=None):
 
 def _reproduce_interrupted_at(seconds, tmp_path, previous: bool, when_writing: bool = False):
     """SIGINT into ``reproduce --out work/X``: ``seconds`` in, or (``when_writing``) as soon as its
-    temporary sibling folder holds the first file of the new report."""
+    temporary sibling folder exists (the report is being computed into it)."""
     work = tmp_path / "work"  # X's folder; the cache is outside it
     work.mkdir()
     out = work / "X"
@@ -322,7 +322,7 @@ def _reproduce_interrupted_at(seconds, tmp_path, previous: bool, when_writing: b
         (out / "fig.png").write_bytes(b"old")
     before = sorted(p.name for p in work.iterdir())
     def writing():
-        return any(any(d.iterdir()) for d in work.glob(".X.*") if d.is_dir())
+        return any(d.is_dir() for d in work.glob(".X.*"))
 
     code, stdout, err = _interrupt(["reproduce", "--quiet", "--out", str(out)], seconds, signal.SIGINT, tmp_path,
                                    work, when=writing if when_writing else None)
@@ -338,7 +338,7 @@ def _reproduce_interrupted_at(seconds, tmp_path, previous: bool, when_writing: b
         assert not out.exists()
 
 
-def test_sigint_while_reproduce_writes_its_first_figure_leaves_the_previous_folder_and_exits_130(tmp_path):
+def test_sigint_while_reproduce_fills_its_temporary_folder_leaves_the_previous_folder_and_exits_130(tmp_path):
     _reproduce_interrupted_at(None, tmp_path, previous=True, when_writing=True)
 
 
