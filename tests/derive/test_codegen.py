@@ -1,8 +1,10 @@
 """Generated numpy vs CasADi, batching, determinism and staleness detection."""
 
+import importlib.util
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,25 +86,47 @@ def _build(repo, *args):
     return subprocess.run([sys.executable, "build.py", *args], cwd=repo, capture_output=True, text=True)
 
 
-def test_rebuild_is_byte_identical_and_check_catches_hand_edits(checkout_copy):
+def _build_in_process(repo, capsys, *args):
+    """``python build.py ARGS`` of the copy ``repo``, run in this process (no interpreter start and
+    sympy import per call): its ``main``, with the copy's top-level ``derive`` package. sys.path and
+    sys.modules are restored after. Returns (exit status, stderr)."""
+    path, modules = list(sys.path), dict(sys.modules)
+    for name in [m for m in sys.modules if m == "derive" or m.startswith("derive.")]:
+        del sys.modules[name]  # so that build.py imports the copy's
+    try:
+        spec = importlib.util.spec_from_file_location("build_copy", repo / "build.py")
+        build = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(build)
+        code = build.main(list(args))
+        assert Path(sys.modules["derive"].__file__).resolve().is_relative_to(repo.resolve())
+    finally:
+        sys.path[:] = path
+        for name in set(sys.modules) - set(modules):
+            del sys.modules[name]
+        sys.modules.update({k: v for k, v in modules.items() if k not in sys.modules})
+    return code, capsys.readouterr().err
+
+
+def test_rebuild_is_byte_identical_and_check_catches_hand_edits(checkout_copy, capsys):
     gen = checkout_copy / "generated"
     before = {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()}
     # The 12-DOF model stands for all here (the slow test below rebuilds the nonlinear, composed
     # HSLDS vehicle too); CI's `python build.py --check` rebuilds every one and compares it byte for byte.
     one = ("--model", "two_body_12dof")
-    assert _build(checkout_copy, *one).returncode == 0
+    assert _build(checkout_copy, *one).returncode == 0  # the script itself, as CI runs it
     after = {p.name: p.read_bytes() for p in gen.iterdir() if p.is_file()}
     assert before == after
-    assert _build(checkout_copy, "--check", *one).returncode == 0
+    assert _build_in_process(checkout_copy, capsys, "--check", *one)[0] == 0
     f = gen / "two_body_12dof_numpy.py"
     f.write_text(f.read_text().replace("out[..., 0, 0] = p_m1", "out[..., 0, 0] = 2 * p_m1"))
-    r = _build(checkout_copy, "--check", *one)
-    assert r.returncode == 1 and "stale: generated/two_body_12dof_numpy.py" in r.stderr
+    code, err = _build_in_process(checkout_copy, capsys, "--check", *one)
+    assert code == 1 and "stale: generated/two_body_12dof_numpy.py" in err
     # a model-file edit makes generated/ stale too (the hand edit undone first: generated/ is as built)
     f.write_bytes(before[f.name])
     mf = checkout_copy / "derive" / "models" / "two_body_12dof.toml"
     mf.write_text(mf.read_text().replace('"h3"] }', '"h3 + 0.01"] }'))
-    assert _build(checkout_copy, "--check", *one).returncode == 1
+    code, err = _build_in_process(checkout_copy, capsys, "--check", *one)
+    assert code == 1 and "stale: generated/two_body_12dof_numpy.py" in err
     r = _build(checkout_copy, "--model", "no_such_model")
     assert r.returncode == 2 and "unknown model 'no_such_model'" in r.stderr
 
