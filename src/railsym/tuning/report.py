@@ -122,14 +122,17 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
     the simulated record on its first seed (:meth:`RideTerm.record_psd`). With several scenarios
     a last panel shows each design's objective per scenario (the worst case is what ``max``
     minimises)."""
-    from ..figures import log_frequency_axis, plt
+    from ..figures import label_outer_grid, log_frequency_axis, plt
 
     panels = [(i, o) for i, e in enumerate(bp.entries[0]) for o in range(len(e.term.outputs))]
     multi = len(bp.bases) > 1
     n = len(panels) + (1 if multi else 0)
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.0 * rows), squeeze=False)
+    # Every panel on the check grid (no ride term's Welch grid, no scenario bars): one shared
+    # frequency axis, labelled under the lowest panel of each column (half the tick labels to lay out).
+    shared = not multi and not bp.ride_terms[0] and len(panels) > 1
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.0 * rows), squeeze=False, sharex=shared)
     styles = ["-", "--", "-.", ":", (0, (3, 1, 1, 1))]
     f = bp.grids["check"]
     curves = {}  # label -> {term index: (frequencies, (n_f, n_out) values)}
@@ -146,7 +149,8 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
         ax.set_title(f"{e.term.outputs[o]} ({e.term.spec.quantity}, {e.term.spec.response})", fontsize=9)
         if ff[-1] > 20 * max(ff[0], 1e-12):
             log_frequency_axis(ax, ff[0], ff[-1])
-        ax.set_xlabel("frequency (Hz)", fontsize=8)
+        if not shared:
+            ax.set_xlabel("frequency (Hz)", fontsize=8)
         ax.set_ylabel(_axis_label(e.term.outputs[o], e.term.spec.quantity, e.term.spec.response), fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
@@ -161,8 +165,11 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
         ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names, fontsize=7)
         ax.set_title("objective per scenario", fontsize=9)
         ax.legend(fontsize=7, loc="lower center")
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
+    if shared:
+        label_outer_grid(axes, n, "frequency (Hz)", fontsize=8)
+    else:
+        for ax in list(axes.flat)[n:]:
+            ax.axis("off")
     fig.suptitle(title or bp.problem.title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
