@@ -127,7 +127,8 @@ def plot_ride_bars(results, path, what="sperling", title=None):
                  for d in panels]
     ncol = 2 if len(panels) == 4 else min(len(panels), 3)
     nrow = -(-len(panels) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
+    # one speed axis: its tick labels under the lowest panel of each column
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False, sharex=True)
     x = np.arange(len(speeds))
     width = 0.8 / max(len(labels), 1)
     for ax, key, name, unit in zip(axes.flat, panels, names, units):
@@ -139,11 +140,9 @@ def plot_ride_bars(results, path, what="sperling", title=None):
             ax.axhline(2.5, color="r", lw=0.8, ls="--", label="Wz = 2.5 (GB/T 5599: 'excellent' below)")
             ax.set_ylim(1.0, None)
         ax.set_ylabel(unit, fontsize=8)
-        ax.set_xticks(x, [f"{v:g}" for v in speeds])
-        ax.set_xlabel("speed (km/h)")
         ax.set_title(name, fontsize=9)
-    for ax in list(axes.flat)[len(panels):]:
-        ax.set_visible(False)
+    axes[0, 0].set_xticks(x, [f"{v:g}" for v in speeds])  # shared by every panel
+    label_outer_grid(axes, len(panels), "speed (km/h)")
     handles, names_ = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, names_, loc="upper right", ncol=len(handles), fontsize=7, frameon=False)
     fig.suptitle(title or ("Sperling indices" if what == "sperling" else "car-body acceleration rms"),
@@ -166,7 +165,8 @@ def plot_ensemble_bars(groups, path, keys, title=None):
     ncol = 2 if len(keys) == 4 else min(len(keys), 3)
     nrow = -(-len(keys) // ncol)
     # at least 8 in wide: the title and the legend (limit lines, groups) must fit a single panel
-    fig, axes = plt.subplots(nrow, ncol, figsize=(max(4.4 * ncol, 8.0), 3.1 * nrow), squeeze=False)
+    # one speed axis: its tick labels under the lowest panel of each column
+    fig, axes = plt.subplots(nrow, ncol, figsize=(max(4.4 * ncol, 8.0), 3.1 * nrow), squeeze=False, sharex=True)
     x = np.arange(len(speeds))
     width = 0.8 / max(len(labels), 1)
     for ax, (key, name, ylabel) in zip(axes.flat, keys):
@@ -182,11 +182,9 @@ def plot_ensemble_bars(groups, path, keys, title=None):
             ax.axhline(2.75, color="C1", lw=0.9, ls=":", label="Wz = 2.75 (good below)")
             ax.set_ylim(1.0, None)
         ax.set_ylabel(ylabel, fontsize=8)
-        ax.set_xticks(x, [f"{v:g}" for v in speeds])
-        ax.set_xlabel("speed (km/h)")
         ax.set_title(name, fontsize=9)
-    for ax in list(axes.flat)[len(keys):]:
-        ax.set_visible(False)
+    axes[0, 0].set_xticks(x, [f"{v:g}" for v in speeds])  # shared by every panel
+    label_outer_grid(axes, len(keys), "speed (km/h)")
     handles, names_ = [], []
     for ax in axes.flat:
         for h, n in zip(*ax.get_legend_handles_labels()):

@@ -121,23 +121,22 @@ def pattern_frf(model, p, f_hz, body=None, ground_damping: bool = False, refine:
 
 def plot_frf(result: PatternFRF, path, title=None):
     """Six (or fewer) panels of one run's |H| (``railsym frf --plot``)."""
-    from .figures import plt
+    from .figures import label_outer_grid, plt
 
     dofs = list(result.frf)
     cols = 2
     rows = int(np.ceil(len(dofs) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(10, 3.1 * rows), squeeze=False)
+    # one frequency axis: its tick labels under the lowest panel of each column
+    fig, axes = plt.subplots(rows, cols, figsize=(10, 3.1 * rows), squeeze=False, sharex=True)
     for ax, d in zip(axes.flat, dofs):
         ax.plot(result.frequency_hz, np.abs(result.frf[d]), color="C0", lw=1.3)
         v, f = result.peaks[d]
         ax.plot([f], [v], "o", color="C3", ms=4)
         ax.set_title(f"{d}: peak {v:.4g} at {f:.2f} Hz", fontsize=9)
-        ax.set_xlabel("frequency (Hz)", fontsize=8)
         ax.set_ylabel(f"|H| {units_for(d)}", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(dofs):]:
-        ax.axis("off")
+    label_outer_grid(axes, len(dofs), "frequency (Hz)", fontsize=8)
     fig.suptitle(title or f"{result.model}: acceleration FRF, each DOF under its own ground pattern", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

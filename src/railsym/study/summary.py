@@ -162,10 +162,7 @@ def plot_summary(s: Summary, path, x: str | None = None, title: str | None = Non
     ``x`` defaults to ``speed_kmh`` if it is an axis, else the first numeric axis. Sperling
     quantities get the Wz = 2.5 line of GB/T 5599 ("excellent" up to 2.5) in the legend.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..figures import label_outer_grid, plt
 
     numeric = [a for a in s.axes if all(isinstance(r["point"][a], (int, float)) for r in s.rows)]
     x = x or ("speed_kmh" if "speed_kmh" in s.axes else (numeric[0] if numeric else None))
@@ -173,7 +170,8 @@ def plot_summary(s: Summary, path, x: str | None = None, title: str | None = Non
     qs = s.quantities[:max_panels]
     ncol = min(len(qs), 2) or 1
     nrow = -(-len(qs) // ncol) or 1
-    fig, axs = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 3.4 * nrow), squeeze=False)
+    # one x axis (every panel plots the same points): its tick labels under each column's lowest panel
+    fig, axs = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 3.4 * nrow), squeeze=False, sharex=True)
     lines: dict = {}
     for r in s.rows:
         lines.setdefault(tuple(r["point"][a] for a in others), []).append(r)
@@ -189,11 +187,9 @@ def plot_summary(s: Summary, path, x: str | None = None, title: str | None = Non
             ax.axhline(2.5, color="r", ls="--", lw=0.9, label="Wz = 2.5 (GB/T 5599 'excellent')")
         unit = unit_of(q, example)
         ax.set_ylabel(f"{q} ({unit})" if unit else q, fontsize=8)
-        ax.set_xlabel(f"{x} (km/h)" if x == "speed_kmh" else (x or "task"))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    for ax in list(axs.flat)[len(qs):]:
-        ax.set_visible(False)
+    label_outer_grid(axs, len(qs), f"{x} (km/h)" if x == "speed_kmh" else (x or "task"))
     over = f" (mean ± 95 % CI over {', '.join(s.over)})" if s.over else ""
     fig.suptitle((title or "sweep summary") + over, fontsize=10)
     fig.tight_layout()
