@@ -129,7 +129,7 @@ def _check_report(tmp_path, out):
     hslds = re.search(r"\n## \d+\. HSLDS mount.*?(?=\n## |\Z)", report, re.S).group(0)
     for s in ("0.337", "91.1 %", "446800", "1.3841e+06", "43700", "mg/(4 k_ez)"):
         assert s in hslds
-    assert (tmp_path / "rep" / "hslds_fig9.png").is_file()
+    assert (tmp_path / "rep" / "hslds_fig9.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # both readings
     figures = json.loads(out)["figures"]
     assert figures and all(p.endswith(".png") and Path(p).is_file() for p in figures)
 

@@ -241,11 +241,9 @@ def test_bad_frequency():
 # ------------------------------------------------------------------ figure and report
 
 
-def test_plot_writes_a_png(tmp_path, paper, op):
-    # The report's Sect. 4 text (its numbers and hslds_fig9.png) is checked in the report test
-    # (tests/railsym/test_cli.py::_check_report), which builds that section anyway.
-    png = hslds.plot_hslds(paper, op, tmp_path / "fig.png")
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+# plot_hslds with both readings is the report's hslds_fig9.png: that figure (a PNG) and the Sect. 4
+# numbers are checked in the report test (tests/railsym/test_cli.py::_check_report), which builds the
+# section anyway; test_cli_operating_point_and_plot below checks `railsym hslds --plot`.
 
 
 # ------------------------------------------------------------------ CLI
@@ -280,7 +278,7 @@ def test_cli_operating_point_and_plot(cli_main, capsys, tmp_path):
     data = json.loads(capsys.readouterr().out)
     assert data["stiffness_at_static_n_per_m"] == pytest.approx(KEZ)
     assert len(data["cam_profile"]["x"]) == 11
-    assert png.is_file()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_cli_text_table(cli_main, capsys):
