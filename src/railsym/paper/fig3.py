@@ -339,15 +339,19 @@ def fig3_comparison(cases=None, spread=None) -> list[dict]:
     return rows
 
 
-def section(out_dir) -> str:
-    """Fig. 3 reproduction: writes ``fig3_frf.png`` (and the complete-input variant) into ``out_dir``."""
+def section(out_dir, quick: bool = False) -> str:
+    """Fig. 3 reproduction: writes ``fig3_frf.png`` (and, unless ``quick``, the complete-input
+    variant ``fig3_frf_ground_damping.png``, whose numbers are in the text either way) into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cases = fig3_cases()
     plot_fig3(cases, out_dir / "fig3_frf.png")
     comp = fig3_comparison(cases)
     cases_d = fig3_cases(ground_damping=True)
-    plot_fig3(cases_d, out_dir / "fig3_frf_ground_damping.png")
+    if not quick:  # the same panels under the other reading: the full report only
+        plot_fig3(cases_d, out_dir / "fig3_frf_ground_damping.png")
+    figure_d = ("(Its figure is in the full report: `railsym reproduce` without `--quick`.)" if quick else
+                "![Fig. 3, ground damping input included](fig3_frf_ground_damping.png)")
     red_d = reductions(cases_d)
 
     def pk(v):
@@ -436,7 +440,7 @@ to a constant (``M⁻¹ Bu u``) at high frequency but grows again (∝ ω asympt
 ``jω M⁻¹ Bv u``: the curves rise above 25 Hz below). This is the evidence for the literal reading
 above.
 
-![Fig. 3, ground damping input included](fig3_frf_ground_damping.png)
+{figure_d}
 """
 
 

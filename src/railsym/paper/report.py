@@ -142,7 +142,7 @@ def section_table1(ctx: ReportContext) -> str:
 
 def section_frf(ctx: ReportContext) -> str:
     ctx.progress("12-DOF acceleration FRFs, Eq. (16) and Fig. 3")
-    return fig3.section(ctx.out)
+    return fig3.section(ctx.out, quick=ctx.quick)
 
 
 def section_check_paper(ctx: ReportContext) -> str:
