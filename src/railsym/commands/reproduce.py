@@ -18,8 +18,8 @@ def register(subparsers, parents):
                         "existing non-empty DIR without a report.md is refused")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--quick", action="store_true",
-                   help="a reduced report (fewer speeds, shorter records, coarser tuning grids, one figure "
-                        "each for Figs. 3 and 6): for tests; its numbers differ from the full report's")
+                   help="a reduced report (fewer speeds, shorter records, coarser tuning grids, three "
+                        "figures fewer): for tests; its numbers differ from the full report's")
     p.set_defaults(func=run)
 
 

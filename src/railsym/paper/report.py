@@ -39,9 +39,11 @@ class ReportContext:
     """What every section gets: the output folder, and how much work it may do.
 
     ``quick`` asks the expensive sections (the ride ensembles, the tuning runs) for a reduced
-    setting: fewer speeds, shorter records, coarser grids. Its numbers then differ from the full
-    report's; the test suite uses it so that the default run stays short, and the full report
-    is tested under ``-m slow``.
+    setting: fewer speeds, shorter records, coarser grids, and it leaves out three figures whose
+    numbers the text gives anyway (the 12-DOF mode shapes, Fig. 3 under the ground-damping reading,
+    Fig. 6 in the per-rad/s convention). Its numbers then differ from the full report's; the test
+    suite uses it so that the default run stays short, and the full report is tested under
+    ``-m slow``.
     """
 
     out: Path
@@ -66,7 +68,11 @@ def section_modes(ctx: ReportContext) -> str:
     full = load_model("two_body_12dof")
     p1 = resolve_parameters(full, ["paper_table1_original"]).vector()
     res12 = modes(full.M(p1), full.C(p1), full.K(p1), full.dofs)
-    plot_mode_shapes(res12, full.dofs, ctx.out / "modes_12dof_original.png", "12-DOF, Table 1 original absorber")
+    if ctx.quick:  # the table has the numbers; the 12 shapes are drawn in the full report only
+        fig12 = "(The 12 mode shapes are drawn in the full report: `railsym reproduce` without `--quick`.)"
+    else:
+        plot_mode_shapes(res12, full.dofs, ctx.out / "modes_12dof_original.png", "12-DOF, Table 1 original absorber")
+        fig12 = "![12-DOF modes](modes_12dof_original.png)"
     rows12 = [[i + 1, m.dominant, f"{m.f_undamped_hz:.3f}", f"{m.f_damped_hz:.3f}", f"{m.zeta:.4f}"]
               for i, m in enumerate(res12)]
     coupled = sum(m.energy_share < 0.9 for m in result)
@@ -87,7 +93,7 @@ With the Table 1b "original" absorber (damping ratio 0.06, paper convention) the
 
 {_md_table(rows12, ["mode", "dominant DOF", "f undamped (Hz)", "f damped (Hz)", "ζ"])}
 
-![12-DOF modes](modes_12dof_original.png)
+{fig12}
 """
 
 
