@@ -5,6 +5,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# One BLAS thread per process. The run has 2 xdist workers on 2 cores; with OpenBLAS's default of a
+# thread per core each, two processes in a large LAPACK call at once oversubscribe the cores and
+# spin (a loop of 300x300 eigvals ran 16x slower in each of two such processes). Set here, before
+# the workers start and import numpy; Dask's nanny does the same for its workers.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 
 @pytest.fixture(autouse=True, scope="session")
 def _isolated_cache(tmp_path_factory):
