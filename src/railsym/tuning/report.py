@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from ..dva_design import current_absorber_hz
@@ -170,7 +172,9 @@ def plot(bp: BoundProblem, designs: dict, path, title: str | None = None) -> str
     else:
         for ax in list(axes.flat)[n:]:
             ax.axis("off")
-    fig.suptitle(title or bp.problem.title, fontsize=10)
+    # wrapped to the figure's width (about 13 characters per inch at 10 pt): a problem file's title
+    # is as long as its author wrote it, and a one-panel figure is 5 in wide
+    fig.suptitle(textwrap.fill(title or bp.problem.title, width=13 * 5 * cols), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
